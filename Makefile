@@ -1,0 +1,38 @@
+# minibots developer targets. `make help` lists them.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.DEFAULT_GOAL := help
+.PHONY: help install demo test test-all bench defaults clean
+
+help:  ## Show this help
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*## "}; {printf "  make %-10s %s\n", $$1, $$2}'
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+install: $(STAMP)  ## Create .venv and install minibots with the dev extra
+
+demo: $(STAMP)  ## Train scenario a (8 runs, 20,000 episodes) and print its result table
+	$(BIN)/minibots train --config configs/demo.yaml --out runs/demo --overwrite
+
+test: $(STAMP)  ## Run the test suite without the slow reproduction checks
+	$(BIN)/pytest -m "not slow" -q
+
+test-all: $(STAMP)  ## Run every test, the slow reproduction checks included
+	$(BIN)/pytest -q
+
+bench: $(STAMP)  ## Training throughput: scenario f, double Q, 20 runs x 2,000,000 episodes
+	$(BIN)/minibots bench
+
+defaults: $(STAMP)  ## Regenerate configs/defaults.yaml from the typed config
+	$(BIN)/minibots config --defaults > configs/defaults.yaml
+
+clean:  ## Remove the virtual environment, caches and run directories
+	rm -rf $(VENV) runs .pytest_cache
+	find . -name __pycache__ -type d -prune -exec rm -rf {} +

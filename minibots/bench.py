@@ -1,0 +1,52 @@
+"""Training throughput benchmark (``minibots bench`` / ``make bench``)."""
+
+from __future__ import annotations
+
+import resource
+import time
+from typing import Iterator
+
+from .config import Config, from_dict
+from .train import TrainResult, train
+
+
+def _config(scenario: str, algorithm: str, runs: int, episodes: int, every: int) -> Config:
+    return from_dict({"scenario": scenario, "algorithm": algorithm,
+                      "train": {"runs": runs, "episodes": episodes, "epsilon": {"every": every}},
+                      "eval": {"curve_points": 0, "episodes": 1}})
+
+
+def _rates(result: TrainResult) -> tuple[float, float]:
+    """(episodes/s, robot-steps/s) of a training, test time excluded."""
+    runs = result.config.train.runs
+    return (result.episodes_done * runs / result.train_seconds,
+            result.robot_steps / result.train_seconds)
+
+
+def run_bench(scenario: str, algorithm: str, runs: int, episodes: int, every: int,
+              single_episodes: int) -> Iterator[str]:
+    """Yield report lines: aggregate throughput on all cores, then one run on one thread."""
+    import numba
+
+    threads = numba.get_num_threads()
+    yield (f"scenario {scenario}, {algorithm} Q, {runs} runs x {episodes:,} episodes, "
+           f"epsilon.every {every}, {threads} threads")
+    tic = time.perf_counter()
+    train(_config(scenario, algorithm, 1, 10, 1))  # compile, or load the cached kernels
+    yield f"  kernels ready in {time.perf_counter() - tic:.1f} s"
+    result = train(_config(scenario, algorithm, runs, episodes, every))
+    eps, steps = _rates(result)
+    yield (f"  all cores : {eps:>10,.0f} episodes/s {steps / 1e6:7.1f} M robot-steps/s "
+           f"({result.train_seconds:.1f} s training)")
+    if single_episodes:
+        scaled_every = max(1, round(every * single_episodes / episodes))
+        numba.set_num_threads(1)
+        try:
+            one = train(_config(scenario, algorithm, 1, single_episodes, scaled_every))
+        finally:
+            numba.set_num_threads(threads)
+        eps1, steps1 = _rates(one)
+        yield (f"  one thread: {eps1:>10,.0f} episodes/s {steps1 / 1e6:7.1f} M robot-steps/s "
+               f"(1 run x {single_episodes:,} episodes, epsilon.every {scaled_every})")
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    yield (f"  tables {result.q.nbytes / 2**20:.0f} MB, peak resident memory {peak_mb:.0f} MB")

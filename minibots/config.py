@@ -1,0 +1,346 @@
+"""Typed configuration: dataclasses with one documented default per key, YAML loading,
+dotted ``--set`` overrides and validation that names the key, the value and what was
+expected.
+
+Precedence: dataclass defaults < the YAML file < ``--set KEY=VALUE`` overrides.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import types
+import typing
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal, get_args, get_origin
+
+import yaml
+
+from .errors import ConfigError
+
+
+def _doc(text: str, check: str | None = None, **kw):
+    """A dataclass field with a docstring and an optional constraint name."""
+    return field(metadata={"doc": text, "check": check}, **kw)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Board, zone, goals and start rules (method.md sections 1-2); robots = len(goals)."""
+
+    name: str = _doc("scenario name, recorded with every result", default="custom")
+    board_cm: int = _doc("board side in cm; the lattice is 0..board_cm on both axes",
+                         "positive", default=30)
+    zone: dict = _doc("restricted zone, inclusive lattice ranges {x: [lo, hi], y: [lo, hi]}",
+                      default_factory=lambda: {"x": [12, 18], "y": [12, 18]})
+    goals: list = _doc("one goal point [x, y] per robot",
+                       default_factory=lambda: [[11, 15], [15, 19], [19, 15], [15, 11]])
+    starts: Any = _doc("'perimeter' (uniform on the board's edge points) or one "
+                       "{x: 'c +- r', y: 'c +- r'} per robot (integers in [c - r, c + r])",
+                       default="perimeter")
+    min_spacing_cm: float = _doc("every pair of start points at least this far apart (cm); "
+                                 "starts are always more than a body diameter apart",
+                                 "non_negative", default=0.0)
+
+
+@dataclass(frozen=True)
+class Reward:
+    """Reward of method.md section 4 and its reading switches (section 7)."""
+
+    k: float = _doc("weight of the proximity penalty", "non_negative", default=1.0)
+    c: float = _doc("constant cost of a non-terminal step", "non_negative", default=0.5)
+    L: float = _doc("terminal reward magnitude: +L at the goal, -L on failure",
+                    "positive", default=1000.0)
+    step_cost: Literal["per_cm", "per_step"] = _doc(
+        "per_cm scales the non-terminal reward by the step length (sqrt 2 on diagonals)",
+        default="per_cm")
+    gradient: Literal["new", "old"] = _doc(
+        "gradient sign choosing b = 1.5: the one this step produced (new) or the state's (old)",
+        default="new")
+
+
+@dataclass(frozen=True)
+class Epsilon:
+    """Epsilon-greedy schedule: start * decay^(episode // every), 0 after the explore share."""
+
+    start: float = _doc("initial exploration rate", "probability", default=0.9)
+    decay: float = _doc("multiplier applied every `every` episodes", "probability",
+                        default=0.999)
+    every: int = _doc("episodes between two decays", "positive", default=2500)
+    explore_fraction: float = _doc("share of the episodes with epsilon > 0", "probability",
+                                   default=0.8)
+
+
+@dataclass(frozen=True)
+class Train:
+    """Learning budget, rates and the training-side reading switches."""
+
+    episodes: int = _doc("training episodes per run (the paper: 25,000,000 double, "
+                         "5,000,000 single)", "positive", default=25_000_000)
+    runs: int = _doc("independent runs, each from its own seed", "positive", default=20)
+    seed: int = _doc("master seed; run r's stream derives from (seed, r)", "non_negative",
+                     default=0)
+    gamma: float = _doc("discount factor", "probability", default=0.99)
+    eta: float = _doc("learning rate", "probability", default=0.01)
+    max_steps: int = _doc("joint steps before an episode is truncated", "positive",
+                          default=200)
+    truncation: Literal["fail", "bootstrap"] = _doc(
+        "fail: reaching max_steps gives every moving robot -L and a terminal update",
+        default="fail")
+    discount: Literal["per_step", "per_cm"] = _doc(
+        "per_cm discounts the bootstrap by gamma^(step length)", default="per_step")
+    epsilon: Epsilon = field(default_factory=Epsilon)
+
+
+@dataclass(frozen=True)
+class Env:
+    """Environment reading switches (method.md section 7)."""
+
+    move_order: Literal["simultaneous", "sequential"] = _doc(
+        "sequential: robots move one at a time in random order, each checked against the "
+        "others' current positions", default="simultaneous")
+    goal_obstacles: bool = _doc("another robot's goal point is an obstacle", default=True)
+    parked_obstacles: bool = _doc(
+        "robots parked on their goal count in distances and collisions", default=True)
+
+
+@dataclass(frozen=True)
+class Eval:
+    """Greedy tests: the final one per run and the learning-curve points."""
+
+    episodes: int = _doc("test episodes per run after training", "positive", default=1000)
+    curve_points: int = _doc("learning-curve points during training (0 = none)",
+                             "non_negative", default=20)
+    curve_episodes: int = _doc("test episodes per run at each curve point", "positive",
+                               default=100)
+    seed: int | None = _doc("seed of the test episodes (null: train.seed); always a stream "
+                            "apart from the training streams", "non_negative", default=None)
+
+
+@dataclass(frozen=True)
+class Config:
+    """Everything one training needs; `config.yaml` in a run directory is this, resolved."""
+
+    scenario: Scenario = _doc("a built-in name (single, a-f) or an inline scenario mapping",
+                              default_factory=lambda: Scenario(**builtin_scenarios()["f"]))
+    algorithm: Literal["double", "double_paper", "single"] = _doc(
+        "double: van Hasselt's target; double_paper: the paper's printed max_a' B(s', a'); "
+        "single: Q-learning", default="double")
+    reward: Reward = field(default_factory=Reward)
+    train: Train = field(default_factory=Train)
+    env: Env = field(default_factory=Env)
+    eval: Eval = field(default_factory=Eval)
+
+
+# ---------------------------------------------------------------------------- loading
+
+def builtin_scenarios() -> dict[str, dict]:
+    """The scenarios shipped with the package (minibots/scenarios.yaml), by name."""
+    text = resources.files("minibots").joinpath("scenarios.yaml").read_text()
+    return yaml.safe_load(text)
+
+
+def read_yaml(path: str | Path) -> dict:
+    """A YAML file's top-level mapping, or a ConfigError saying why it cannot be read."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(f"cannot read config file {path}: {exc.strerror or exc}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or "malformed YAML"
+        raise ConfigError(f"malformed YAML in {path}{where}: {problem}") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping of config keys at the top level, "
+                          f"got {type(data).__name__}")
+    return data
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``KEY=VALUE`` with the value parsed as YAML."""
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise ConfigError(f"--set {text!r}: expected KEY=VALUE, e.g. --set reward.k=5")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else None
+    except yaml.YAMLError:
+        raise ConfigError(f"--set {key}: cannot parse {raw!r} as a YAML value") from None
+    return key, value
+
+
+def apply_overrides(data: dict, overrides: list[str]) -> dict:
+    """Set dotted keys in a nested mapping (a built-in scenario name is expanded first)."""
+    data = dict(data)
+    for text in overrides:
+        key, value = parse_override(text)
+        parts = key.split(".")
+        if parts[0] == "scenario" and len(parts) > 1 and isinstance(data.get("scenario"), str):
+            data["scenario"] = dict(_scenario_mapping(data["scenario"]))
+        node = data
+        for depth, part in enumerate(parts[:-1]):
+            child = node.get(part)
+            if child is None:
+                child = node[part] = {}
+            elif not isinstance(child, dict):
+                raise ConfigError(f"--set {key}: {'.'.join(parts[:depth + 1])} is "
+                                  f"{child!r}, not a mapping")
+            else:
+                child = node[part] = dict(child)
+            node = child
+        node[parts[-1]] = value
+    return data
+
+
+def load_config(path: str | Path | None = None, overrides: list[str] | None = None) -> Config:
+    """Defaults, then the YAML file, then overrides; validated (geometry included)."""
+    data = read_yaml(path) if path is not None else {}
+    data = apply_overrides(data, overrides or [])
+    config = from_dict(data)
+    from .world import build_world  # numba-backed; imported only when a config is built
+
+    build_world(config.scenario)
+    return config
+
+
+def from_dict(data: dict) -> Config:
+    """A validated Config from a nested mapping (missing keys take their defaults)."""
+    data = dict(data)
+    if "scenario" in data:
+        data["scenario"] = _scenario_mapping(data["scenario"])
+    return _build(Config, data, "")
+
+
+def to_dict(config: Any) -> dict:
+    """The fully resolved config as plain YAML-ready data."""
+    return dataclasses.asdict(config)
+
+
+def dump_yaml(config: Config) -> str:
+    return yaml.safe_dump(to_dict(config), sort_keys=False, default_flow_style=None)
+
+
+def _scenario_mapping(value: Any) -> Any:
+    if isinstance(value, str):
+        known = builtin_scenarios()
+        if value not in known:
+            raise ConfigError(f"scenario = {value!r}: expected one of {', '.join(known)} "
+                              f"or an inline scenario mapping")
+        return known[value]
+    return value
+
+
+def _build(cls, data: Any, prefix: str):
+    """Recursively check a mapping against dataclass ``cls``."""
+    where = prefix.rstrip(".") or "the config"
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where} = {data!r}: expected a mapping of keys")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    for key in data:
+        if key not in fields:
+            hint = difflib.get_close_matches(str(key), list(fields), n=1)
+            also = f" (did you mean {prefix}{hint[0]}?)" if hint else ""
+            raise ConfigError(f"unknown key {prefix}{key}{also}; known keys under {where}: "
+                              f"{', '.join(fields)}")
+    hints = typing.get_type_hints(cls)
+    kwargs = {}
+    for name, f in fields.items():
+        if name not in data:
+            continue
+        kind, key = hints[name], prefix + name
+        if dataclasses.is_dataclass(kind):
+            kwargs[name] = _build(kind, data[name], key + ".")
+        else:
+            kwargs[name] = _coerce(key, data[name], kind, f.metadata.get("check"))
+    return cls(**kwargs)
+
+
+_CHECKS = {
+    "positive": (lambda v: v > 0, "> 0"),
+    "non_negative": (lambda v: v >= 0, ">= 0"),
+    "probability": (lambda v: 0 <= v <= 1, "in [0, 1]"),
+}
+
+
+def _coerce(key: str, value: Any, kind: Any, check: str | None) -> Any:
+    """Check one leaf value against its annotated type and constraint."""
+    if get_origin(kind) is Literal:
+        choices = get_args(kind)
+        if value not in choices:
+            raise ConfigError(f"{key} = {value!r}: expected one of {', '.join(choices)}")
+        return value
+    if get_origin(kind) in (types.UnionType, typing.Union):  # X | None
+        if value is None:
+            return None
+        kind = next(a for a in get_args(kind) if a is not type(None))
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{key} = {value!r}: expected true or false")
+        return value
+    if kind is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{key} = {value!r}: expected a string")
+        return value
+    if kind in (int, float):
+        number = _number(value, integer=kind is int)
+        noun = "an integer" if kind is int else "a number"
+        bound = _CHECKS[check][1] if check else ""
+        if number is None:
+            raise ConfigError(f"{key} = {value!r}: expected {noun} {bound}".rstrip())
+        if check and not _CHECKS[check][0](number):
+            raise ConfigError(f"{key} = {value!r}: expected {noun} {bound}")
+        return number
+    return value  # free-form scenario data, checked by minibots.world
+
+
+def _number(value: Any, integer: bool) -> int | float | None:
+    """A number from YAML data; also accepts '1e6'-style strings (YAML 1.1 reads them as text)."""
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, str):
+        try:
+            value = float(value)
+        except ValueError:
+            return None
+    if not isinstance(value, (int, float)) or not math.isfinite(value):
+        return None
+    if integer:
+        if isinstance(value, float) and not value.is_integer():
+            return None
+        return int(value)
+    return float(value)
+
+
+def documented_defaults() -> str:
+    """Every key with its default and its docstring as a comment (configs/defaults.yaml)."""
+    lines = ["# Every config key with its default (generated by `minibots config --defaults`).",
+             "# A config file sets only what differs; `--set KEY=VALUE` overrides any key.",
+             "# Built-in scenarios: " + ", ".join(builtin_scenarios()) +
+             " (minibots/scenarios.yaml); the default",
+             "# below is scenario f written out inline, the form a new scenario takes.", ""]
+
+    def emit(cls, obj, indent):
+        hints = typing.get_type_hints(cls)
+        for f in dataclasses.fields(cls):
+            value = getattr(obj, f.name)
+            pad = "  " * indent
+            if dataclasses.is_dataclass(hints[f.name]):
+                doc = (hints[f.name].__doc__ or "").strip().splitlines()[0]
+                lines.append(f"{pad}{f.name}:  # {doc}")
+                emit(hints[f.name], value, indent + 1)
+                continue
+            text = yaml.safe_dump({f.name: value}, default_flow_style=True, width=1000)
+            text = text.strip()[1:-1]  # drop the flow mapping's braces
+            lines.append(f"{pad}{text}  # {f.metadata.get('doc', '')}")
+
+    emit(Config, Config(), 0)
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,9 @@
+"""Errors the user can act on: the CLI prints them on one line and exits with code 2."""
+
+
+class MinibotsError(RuntimeError):
+    """A failure with a message meant for the user (no traceback)."""
+
+
+class ConfigError(MinibotsError, ValueError):
+    """A bad configuration value: the message names the key, the value and what was expected."""

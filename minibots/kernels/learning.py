@@ -1,0 +1,286 @@
+"""Tabular single / double Q-learning over many independent runs (method.md section 5).
+
+Three layers: ``run_episode`` is the serial unit of work (one episode of one run, learning
+or greedy); ``train_chunk`` and ``evaluate_runs`` ``prange`` over runs. Each run owns its
+tables ``q[r]`` (robots, states, tables, actions), its generator ``rng[r]`` and its row of
+the episode buffers, so results are identical for any thread count and chunking.
+
+Random draws, in order, per joint step: for each unparked robot in index order its action
+(a uniform if epsilon > 0, then an action index if exploring, or a tie index if several
+actions share the greedy value); the move order if sequential; then for each unparked
+robot in index order its update (double: the table coin, then a tie index at s' if needed).
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit, prange
+
+from .grid import (DOUBLE, N_ACTIONS, SINGLE, SQRT2, STEP_LIMIT, draw_starts,
+                   encode_state, epsilon_at, joint_step, pair_distances)
+from .options import INLINE_JIT, JIT, PARALLEL_JIT
+from .nrt import hold
+from .rng import below, coin, uniform
+
+# Columns of the per-run test statistics written by evaluate_runs.
+STAT_COLUMNS = ("episodes", "success", "no_failure", "truncated", "off_board", "zone",
+                "other_goal", "collision", "step_limit", "path_cm_sum", "path_steps_sum",
+                "start_failed")
+_SUCCESS, _NO_FAILURE, _TRUNCATED, _CAUSE0 = 1, 2, 3, 4
+_PATH_CM, _PATH_STEPS, _START_FAILED = 9, 10, 11
+
+
+class Buffers(NamedTuple):
+    """One run's per-robot episode scratch: every array has one entry per robot."""
+
+    x: np.ndarray
+    y: np.ndarray
+    new_x: np.ndarray
+    new_y: np.ndarray
+    d2: np.ndarray
+    d2_new: np.ndarray
+    g: np.ndarray
+    g_new: np.ndarray
+    state: np.ndarray
+    action: np.ndarray
+    order: np.ndarray
+    fail: np.ndarray
+    straight: np.ndarray
+    diagonal: np.ndarray
+    step_len: np.ndarray
+    reward: np.ndarray
+    parked: np.ndarray
+    arrived: np.ndarray
+
+
+@njit(**INLINE_JIT)
+def _value(q, i, s, a, two):
+    """Q(s, a) of a single table, or A(s, a) + B(s, a) of a double one."""
+    return q[i, s, 0, a] + q[i, s, 1, a] if two else q[i, s, 0, a]
+
+
+@njit(**INLINE_JIT)
+def _argmax(q, i, s, table, rng):
+    """argmax_a of table ``table`` (or of A + B when table is -1), ties broken uniformly."""
+    two = table < 0
+    t = max(table, 0)
+    best = -np.inf
+    count = 0
+    best_a = 0
+    for a in range(N_ACTIONS):
+        v = _value(q, i, s, a, two) if two else q[i, s, t, a]
+        if v > best:
+            best = v
+            best_a = a
+            count = 1
+        elif v == best:
+            count += 1
+    if count > 1:
+        pick = below(rng, count)
+        for a in range(N_ACTIONS):
+            v = _value(q, i, s, a, two) if two else q[i, s, t, a]
+            if v == best:
+                if pick == 0:
+                    best_a = a
+                    break
+                pick -= 1
+    hold(q)
+    hold(rng)
+    return best_a
+
+
+@njit(**INLINE_JIT)
+def greedy_action(q, i, s, rng):
+    """argmax_a of Q (single) or A + B (double) at state s, ties broken uniformly."""
+    a = _argmax(q, i, s, -1 if q.shape[2] == 2 else 0, rng)
+    hold(q)
+    hold(rng)
+    return a
+
+
+@njit(**INLINE_JIT)
+def choose_action(q, i, s, eps, rng):
+    """Epsilon-greedy action of robot i at state s."""
+    explore = eps > 0.0 and uniform(rng) < eps
+    a = below(rng, N_ACTIONS) if explore else greedy_action(q, i, s, rng)
+    hold(q)
+    hold(rng)
+    return a
+
+
+@njit(**INLINE_JIT)
+def _max(q, i, s, t):
+    m = q[i, s, t, 0]
+    for b in range(1, N_ACTIONS):
+        m = max(m, q[i, s, t, b])
+    return m
+
+
+@njit(**INLINE_JIT)
+def update(q, rules, i, s, a, r, s2, terminal, discount, rng):
+    """One single / double / paper-literal double Q update of robot i's tables."""
+    t = 0
+    if rules.algorithm != SINGLE:
+        t = 0 if coin(rng) else 1   # which of A (0) and B (1) learns
+    target = r
+    if not terminal:
+        if rules.algorithm == SINGLE:
+            target += discount * _max(q, i, s2, 0)
+        elif rules.algorithm == DOUBLE:
+            target += discount * q[i, s2, 1 - t, _argmax(q, i, s2, t, rng)]
+        else:
+            target += discount * _max(q, i, s2, 1 - t)
+    q[i, s, t, a] += rules.eta * (target - q[i, s, t, a])
+    hold(q)
+    hold(rng)
+
+
+@njit(**JIT)
+def run_episode(q, world, rules, rng, buf, eps, learn):
+    """Play one episode of run r; learn from it if ``learn``.
+
+    Returns (failure flags, success, robot-steps, path cm, path moves), the path being the
+    mean over robots; flags is -1 if no start could be drawn.
+    """
+    x, y, nx, ny = buf.x, buf.y, buf.new_x, buf.new_y
+    d2, d2n, g, gn = buf.d2, buf.d2_new, buf.g, buf.g_new
+    state, action, order, fail = buf.state, buf.action, buf.order, buf.fail
+    straight, diagonal, step_len = buf.straight, buf.diagonal, buf.step_len
+    reward, parked, arrived = buf.reward, buf.parked, buf.arrived
+    n = x.shape[0]
+    if not draw_starts(world, rng, x, y):
+        return -1, False, 0, 0.0, 0.0
+    for i in range(n):
+        parked[i] = False
+        g[i] = 0
+        straight[i] = 0
+        diagonal[i] = 0
+        order[i] = i
+    pair_distances(world, rules, x, y, parked, d2, fail, False)
+    for i in range(n):
+        state[i] = encode_state(world, x[i], y[i], d2[i], 0)
+    gamma_diagonal = rules.gamma ** SQRT2 if rules.discount_per_cm else rules.gamma
+    flags = 0
+    success = False
+    robot_steps = 0
+    n_parked = 0
+    for t in range(rules.max_steps):
+        for i in range(n):
+            if not parked[i]:
+                action[i] = choose_action(q, i, state[i], eps, rng)
+        if rules.sequential:
+            for i in range(n - 1, 0, -1):
+                j = below(rng, i + 1)
+                order[i], order[j] = order[j], order[i]
+        any_fail = joint_step(world, rules, x, y, parked, d2, g, action, order,
+                              nx, ny, fail, arrived, d2n, gn, step_len, reward)
+        last = t == rules.max_steps - 1
+        for i in range(n):
+            if parked[i]:
+                continue
+            robot_steps += 1
+            diag = step_len[i] > 1.0
+            if diag:
+                diagonal[i] += 1
+            else:
+                straight[i] += 1
+            terminal = any_fail or arrived[i]
+            rew = reward[i]
+            if last and not terminal and rules.truncation_fail:
+                rew = -rules.L
+                terminal = True
+            s2 = 0
+            if not (any_fail or arrived[i]):
+                s2 = encode_state(world, nx[i], ny[i], d2n[i], gn[i])
+            if learn:
+                disc = gamma_diagonal if diag else rules.gamma
+                update(q, rules, i, state[i], action[i], rew, s2, terminal, disc, rng)
+            state[i] = s2
+            g[i] = gn[i]
+        for i in range(n):
+            x[i] = nx[i]
+            y[i] = ny[i]
+            d2[i] = d2n[i]
+            flags |= fail[i]
+            if arrived[i]:
+                parked[i] = True
+                n_parked += 1
+        if any_fail:
+            break
+        if n_parked == n:
+            success = True
+            break
+        if last:
+            flags |= STEP_LIMIT
+    path_cm = 0.0
+    path_steps = 0.0
+    for i in range(n):
+        path_cm += straight[i] + SQRT2 * diagonal[i]
+        path_steps += straight[i] + diagonal[i]
+    return flags, success, robot_steps, path_cm / n, path_steps / n
+
+
+@njit(**JIT)
+def make_buffers(n):
+    """Episode scratch for one run of n robots, allocated by (and private to) its thread."""
+    i = np.zeros((14, n), np.int64)
+    f = np.zeros((2, n), np.float64)
+    b = np.zeros((2, n), np.bool_)
+    return Buffers(i[0], i[1], i[2], i[3], i[4], i[5], i[6], i[7], i[8], i[9], i[10],
+                   i[11], i[12], i[13], f[0], f[1], b[0], b[1])
+
+
+@njit(**JIT)
+def train_run(q, rng, world, rules, first_episode, last_episode, counters):
+    """Serial training of one run on episodes [first_episode, last_episode)."""
+    buf = make_buffers(q.shape[0])
+    for e in range(first_episode, last_episode):
+        flags, success, steps, _, _ = run_episode(
+            q, world, rules, rng, buf, epsilon_at(rules, e), True)
+        if flags < 0:
+            counters[2] = 1
+            return
+        counters[0] += steps
+        counters[1] += success
+
+
+@njit(**PARALLEL_JIT)
+def train_chunk(q, rng, world, rules, first_episode, last_episode, counters):
+    """Train every run on episodes [first_episode, last_episode) of its schedule.
+
+    counters[r] accumulates (robot-steps, training successes, start-draw failure).
+    """
+    for r in prange(q.shape[0]):
+        train_run(q[r], rng[r], world, rules, first_episode, last_episode, counters[r])
+
+
+@njit(**JIT)
+def evaluate_run(q, rng, world, rules, episodes, out):
+    """Greedy test of one run; out gets the counts and sums named by STAT_COLUMNS."""
+    buf = make_buffers(q.shape[0])
+    out[:] = 0.0
+    for _ in range(episodes):
+        flags, success, _, path_cm, path_steps = run_episode(
+            q, world, rules, rng, buf, 0.0, False)
+        if flags < 0:
+            out[_START_FAILED] = 1.0
+            return
+        out[0] += 1.0
+        if success:
+            out[_SUCCESS] += 1.0
+            out[_PATH_CM] += path_cm
+            out[_PATH_STEPS] += path_steps
+        if (flags & ~STEP_LIMIT) == 0:
+            out[_NO_FAILURE] += 1.0
+            if not success:
+                out[_TRUNCATED] += 1.0
+        for c in range(5):
+            if flags & (1 << c):
+                out[_CAUSE0 + c] += 1.0
+
+
+@njit(**PARALLEL_JIT)
+def evaluate_runs(q, rng, world, rules, episodes, stats):
+    """Greedy test (epsilon 0, no learning) of every run on ``episodes`` fresh episodes."""
+    for r in prange(q.shape[0]):
+        evaluate_run(q[r], rng[r], world, rules, episodes, stats[r])

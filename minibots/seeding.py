@@ -1,0 +1,24 @@
+"""Per-run seeds and generator states, derived from one config seed.
+
+Streams are keyed by purpose (training, final test, learning curve) and run index through
+NumPy's SeedSequence, so runs never share a stream and the test episodes are independent
+of the training seeds.
+"""
+
+import numpy as np
+
+TRAIN, TEST, CURVE = 0, 1, 2
+
+
+def run_seed(seed: int, run: int, purpose: int = TRAIN) -> int:
+    """The 64-bit seed of one run's stream for one purpose."""
+    seq = np.random.SeedSequence(seed, spawn_key=(purpose, run))
+    return int(seq.generate_state(1, np.uint64)[0])
+
+
+def states(seed: int, runs: int, purpose: int = TRAIN) -> np.ndarray:
+    """xoshiro256** states, shape (runs, 4) uint64, one independent stream per run."""
+    out = np.empty((runs, 4), np.uint64)
+    for r in range(runs):
+        out[r] = np.random.SeedSequence(run_seed(seed, r, purpose)).generate_state(4, np.uint64)
+    return out

@@ -1,0 +1,193 @@
+"""Scenario geometry: validate a Scenario and turn it into the kernels' World arrays."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+
+from .config import Config, Scenario
+from .errors import ConfigError
+from .kernels.grid import (DOUBLE, DOUBLE_PAPER, FAR, FREE, MAX_START_DRAWS, MEDIUM, NEAR,
+                           OTHER_GOAL, OWN_GOAL, SINGLE, ZONE, Rules, World)
+
+BODY_DIAMETER_CM = 5
+NEAR_CM, MEDIUM_CM = 6, 10          # distance classes: (5, 6], (6, 10], > 10
+_RANGE = re.compile(r"^\s*(-?\d+(?:\.\d+)?)\s*(?:(?:\+-|±|\+/-)\s*(\d+(?:\.\d+)?))?\s*$")
+ALGORITHMS = {"single": SINGLE, "double": DOUBLE, "double_paper": DOUBLE_PAPER}
+
+
+def parse_range(key: str, spec) -> tuple[int, int]:
+    """Integer range [lo, hi] of a start coordinate: a number or 'c +- r'."""
+    if isinstance(spec, bool):
+        match = None
+    elif isinstance(spec, (int, float)):
+        match = _RANGE.match(str(spec))
+    else:
+        match = _RANGE.match(str(spec)) if isinstance(spec, str) else None
+    if not match:
+        raise ConfigError(f"{key} = {spec!r}: expected a number or 'c +- r' (e.g. '15 +- 2.5')")
+    c, r = float(match.group(1)), float(match.group(2) or 0)
+    lo, hi = math.ceil(c - r), math.floor(c + r)
+    if lo > hi:
+        raise ConfigError(f"{key} = {spec!r}: contains no integer lattice point")
+    return lo, hi
+
+
+def _point(key: str, value, size: int) -> tuple[int, int]:
+    if (not isinstance(value, (list, tuple)) or len(value) != 2
+            or not all(isinstance(v, int) and not isinstance(v, bool) for v in value)):
+        raise ConfigError(f"{key} = {value!r}: expected an integer point [x, y]")
+    x, y = value
+    if not (0 <= x < size and 0 <= y < size):
+        raise ConfigError(f"{key} = {value!r}: off the board (expected 0..{size - 1})")
+    return x, y
+
+
+def _zone_mask(scenario: Scenario, size: int) -> np.ndarray:
+    zone = scenario.zone
+    if not isinstance(zone, dict) or set(zone) != {"x", "y"}:
+        raise ConfigError(f"scenario.zone = {zone!r}: expected {{x: [lo, hi], y: [lo, hi]}}")
+    mask = np.zeros((size, size), bool)
+    bounds = []
+    for axis in ("x", "y"):
+        v = zone[axis]
+        if (not isinstance(v, (list, tuple)) or len(v) != 2
+                or not all(isinstance(b, int) and not isinstance(b, bool) for b in v)
+                or not 0 <= v[0] <= v[1] < size):
+            raise ConfigError(f"scenario.zone.{axis} = {v!r}: expected integers [lo, hi] "
+                              f"with 0 <= lo <= hi <= {size - 1}")
+        bounds.append(v)
+    (x0, x1), (y0, y1) = bounds
+    mask[x0:x1 + 1, y0:y1 + 1] = True
+    return mask
+
+
+def _start_candidates(scenario: Scenario, size: int, n: int) -> list[list[tuple[int, int]]]:
+    starts = scenario.starts
+    if starts == "perimeter":
+        ring = [(x, y) for x in range(size) for y in range(size)
+                if x in (0, size - 1) or y in (0, size - 1)]
+        return [ring] * n
+    if not isinstance(starts, list) or len(starts) != n:
+        raise ConfigError(f"scenario.starts = {starts!r}: expected 'perimeter' or a list of "
+                          f"{n} {{x, y}} ranges (one per goal)")
+    out = []
+    for i, rule in enumerate(starts):
+        key = f"scenario.starts[{i}]"
+        if not isinstance(rule, dict) or set(rule) != {"x", "y"}:
+            raise ConfigError(f"{key} = {rule!r}: expected {{x: 'c +- r', y: 'c +- r'}}")
+        (x0, x1), (y0, y1) = (parse_range(f"{key}.{a}", rule[a]) for a in ("x", "y"))
+        if x0 < 0 or y0 < 0 or x1 >= size or y1 >= size:
+            raise ConfigError(f"{key} = {rule!r}: reaches off the board "
+                              f"(x and y must stay in 0..{size - 1})")
+        out.append([(x, y) for x in range(x0, x1 + 1) for y in range(y0, y1 + 1)])
+    return out
+
+
+def build_world(scenario: Scenario) -> World:
+    """Validated kernel arrays of a scenario; ConfigError names the offending key."""
+    size = scenario.board_cm + 1
+    zone = _zone_mask(scenario, size)
+    if not isinstance(scenario.goals, list) or not scenario.goals:
+        raise ConfigError(f"scenario.goals = {scenario.goals!r}: expected a list of [x, y]")
+    goals = [_point(f"scenario.goals[{i}]", g, size) for i, g in enumerate(scenario.goals)]
+    n = len(goals)
+    for i, (gx, gy) in enumerate(goals):
+        if zone[gx, gy]:
+            raise ConfigError(f"scenario.goals[{i}] = {[gx, gy]}: inside the restricted zone")
+        for j in range(i):
+            if (gx - goals[j][0]) ** 2 + (gy - goals[j][1]) ** 2 <= BODY_DIAMETER_CM ** 2:
+                raise ConfigError(f"scenario.goals[{i}] = {[gx, gy]}: within a body diameter "
+                                  f"({BODY_DIAMETER_CM} cm) of goal {j}; parked robots would "
+                                  f"collide")
+    candidates = _start_candidates(scenario, size, n)
+    goal_set = {g: i for i, g in enumerate(goals)}
+    for i, cells in enumerate(candidates):
+        key = "scenario.starts" if scenario.starts == "perimeter" else f"scenario.starts[{i}]"
+        for x, y in cells:
+            if zone[x, y]:
+                raise ConfigError(f"{key}: start point ({x}, {y}) is inside the restricted zone")
+            if (x, y) in goal_set:
+                raise ConfigError(f"{key}: start point ({x}, {y}) is the goal of robot "
+                                  f"{goal_set[(x, y)]}")
+    min_spacing2 = math.ceil(scenario.min_spacing_cm ** 2 - 1e-9)
+    _check_satisfiable(candidates, min_spacing2, scenario.min_spacing_cm)
+
+    cell = np.full((n, size, size), FREE, np.int8)
+    for i in range(n):
+        cell[i][zone] = ZONE
+        for j, (gx, gy) in enumerate(goals):
+            cell[i, gx, gy] = OWN_GOAL if i == j else OTHER_GOAL
+    width = max(len(c) for c in candidates)
+    start_cells = np.zeros((n, width), np.int64)
+    for i, cells in enumerate(candidates):
+        start_cells[i, :len(cells)] = [x * size + y for x, y in cells]
+    # Squared distances reach 2 * (size + 1)^2 when a robot has just left the board.
+    no_neighbour = 2 * (size + 1) ** 2 + 1
+    d2 = np.arange(no_neighbour + 1)
+    diagonal_cm = scenario.board_cm * math.sqrt(2.0)
+    closeness = 1.0 - np.sqrt(d2) / diagonal_cm
+    closeness[no_neighbour] = 0.0
+    dist_class = np.where(d2 <= NEAR_CM ** 2, NEAR, np.where(d2 <= MEDIUM_CM ** 2, MEDIUM, FAR))
+    stride = 9 if n > 1 else 1
+    return World(
+        size=size, cell=cell,
+        goal_x=np.array([g[0] for g in goals], np.int64),
+        goal_y=np.array([g[1] for g in goals], np.int64),
+        start_cells=start_cells,
+        start_count=np.array([len(c) for c in candidates], np.int64),
+        min_spacing2=int(min_spacing2), closeness=closeness,
+        dist_class=dist_class.astype(np.int64), no_neighbour=int(no_neighbour),
+        state_stride=stride, n_states=size * size * stride)
+
+
+def _check_satisfiable(candidates, min_spacing2: int, min_spacing_cm: float) -> None:
+    """Fail fast, as the kernel would after MAX_START_DRAWS joint draws, on an impossible rule."""
+    n = len(candidates)
+    if n == 1:
+        return
+    rng = np.random.default_rng(0)
+    pools = [np.array(c) for c in candidates]
+    need = max(min_spacing2, BODY_DIAMETER_CM ** 2 + 1)
+    left = MAX_START_DRAWS
+    while left > 0:
+        batch = min(left, 20_000)
+        pts = np.stack([p[rng.integers(len(p), size=batch)] for p in pools], axis=1)
+        ok = np.ones(batch, bool)
+        for i in range(n):
+            for j in range(i + 1, n):
+                ok &= ((pts[:, i] - pts[:, j]) ** 2).sum(axis=1) >= need
+        if ok.any():
+            return
+        left -= batch
+    raise ConfigError(
+        f"scenario.starts: no placement of {n} robots with every pair at least "
+        f"{max(min_spacing_cm, BODY_DIAMETER_CM)} cm apart in {MAX_START_DRAWS} random draws; "
+        f"widen the start ranges or lower scenario.min_spacing_cm")
+
+
+def build_rules(config: Config) -> Rules:
+    """Kernel scalars of a config."""
+    t, r, e = config.train, config.reward, config.train.epsilon
+    return Rules(
+        k=float(r.k), c=float(r.c), L=float(r.L), gamma=float(t.gamma), eta=float(t.eta),
+        algorithm=ALGORITHMS[config.algorithm], max_steps=int(t.max_steps),
+        collision_d2=BODY_DIAMETER_CM ** 2,
+        step_cost_per_cm=r.step_cost == "per_cm", gradient_new=r.gradient == "new",
+        sequential=config.env.move_order == "sequential",
+        parked_obstacles=bool(config.env.parked_obstacles),
+        truncation_fail=t.truncation == "fail", discount_per_cm=t.discount == "per_cm",
+        eps_start=float(e.start), eps_decay=float(e.decay), eps_every=int(e.every),
+        explore_end=int(math.floor(e.explore_fraction * t.episodes)))
+
+
+def build_world_for(config: Config) -> World:
+    """The World of a config, honouring env.goal_obstacles."""
+    world = build_world(config.scenario)
+    if not config.env.goal_obstacles:
+        cell = world.cell.copy()
+        cell[cell == OTHER_GOAL] = FREE
+        world = world._replace(cell=cell)
+    return world
