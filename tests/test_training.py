@@ -1,0 +1,104 @@
+"""Training: determinism across threads and chunkings, seeds, and that learning works."""
+
+import numba
+import numpy as np
+import pytest
+
+from minibots import seeding
+from minibots.config import from_dict
+from minibots.kernels.grid import N_ACTIONS
+from minibots.kernels.learning import train_chunk
+from minibots.train import curve_episodes, train
+from minibots.world import build_rules, build_world_for
+
+TINY = {"scenario": "f", "train": {"episodes": 3000, "runs": 4, "seed": 7,
+                                   "epsilon": {"every": 10}},
+        "eval": {"episodes": 50, "curve_points": 0}}
+
+
+def tables_in_chunks(cfg, bounds):
+    """Train with train_chunk called on the given episode boundaries."""
+    world, rules = build_world_for(cfg), build_rules(cfg)
+    t = cfg.train
+    q = np.zeros((t.runs, len(cfg.scenario.goals), world.n_states, 2, N_ACTIONS))
+    rng = seeding.states(t.seed, t.runs)
+    counters = np.zeros((t.runs, 3), np.int64)
+    for lo, hi in zip(bounds[:-1], bounds[1:]):
+        train_chunk(q, rng, world, rules, lo, hi, counters)
+    return q, counters
+
+
+def test_same_seed_same_tables_for_any_thread_count():
+    cfg = from_dict(TINY)
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one, _ = tables_in_chunks(cfg, [0, 3000])
+        numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
+        two, _ = tables_in_chunks(cfg, [0, 3000])
+    finally:
+        numba.set_num_threads(before)
+    assert np.array_equal(one, two)
+    assert np.abs(one).sum() > 0
+
+
+def test_same_tables_for_any_chunking():
+    cfg = from_dict(TINY)
+    whole, c1 = tables_in_chunks(cfg, [0, 3000])
+    pieces, c2 = tables_in_chunks(cfg, [0, 1, 7, 500, 2999, 3000])
+    assert np.array_equal(whole, pieces)
+    assert np.array_equal(c1, c2)
+
+
+def test_runs_differ_and_seeds_matter():
+    cfg = from_dict(TINY)
+    q, _ = tables_in_chunks(cfg, [0, 3000])
+    assert not np.array_equal(q[0], q[1])
+    other = from_dict({**TINY, "train": {**TINY["train"], "seed": 8}})
+    q8, _ = tables_in_chunks(other, [0, 3000])
+    assert not np.array_equal(q, q8)
+
+
+def test_driver_is_deterministic_and_counts_steps():
+    cfg = from_dict(TINY)
+    a, b = train(cfg), train(cfg, chunk_seconds=0.001)
+    assert np.array_equal(a.q, b.q)
+    assert a.test == b.test
+    assert a.episodes_done == 3000 and a.robot_steps == b.robot_steps > 3000 * 4 * 0
+    assert a.robot_steps >= 3000  # at least one robot moves in every episode
+
+
+def test_curve_points_are_even_and_end_at_the_budget():
+    assert curve_episodes(1000, 4) == [250, 500, 750, 1000]
+    assert curve_episodes(10, 20) == list(range(1, 11))
+    assert curve_episodes(1000, 0) == []
+
+
+def test_single_robot_learns_to_always_reach_its_goal():
+    cfg = from_dict({"scenario": "single", "algorithm": "double",
+                     "reward": {"L": 100.0, "c": 1.0},
+                     "train": {"episodes": 100_000, "runs": 2,
+                               "epsilon": {"every": 10}},
+                     "eval": {"episodes": 500, "curve_points": 0}})
+    result = train(cfg)
+    assert [row["success_rate"] for row in result.test] == [1.0, 1.0]
+    # Perimeter start to (15, 11): the shortest paths average well under 20 cm.
+    assert all(5 < row["path_length_cm"] < 25 for row in result.test)
+
+
+def test_scenario_a_reaches_99_percent():
+    cfg = from_dict({"scenario": "a", "train": {"episodes": 20_000, "runs": 2,
+                                                "epsilon": {"every": 4}},
+                     "eval": {"episodes": 1000, "curve_points": 0}})
+    result = train(cfg)
+    assert all(row["success_rate"] >= 0.99 for row in result.test)
+
+
+@pytest.mark.parametrize("algorithm", ["single", "double_paper"])
+def test_other_algorithms_learn_scenario_a(algorithm):
+    cfg = from_dict({"scenario": "a", "algorithm": algorithm,
+                     "train": {"episodes": 20_000, "runs": 1, "epsilon": {"every": 4}},
+                     "eval": {"episodes": 500, "curve_points": 0}})
+    result = train(cfg)
+    assert result.q.shape[3] == (1 if algorithm == "single" else 2)
+    assert result.test[0]["success_rate"] >= 0.95
