@@ -59,6 +59,9 @@ def train(
         doc = write_run(out, result, overwrite=overwrite)
     except MinibotsError as exc:
         _fail(str(exc))
+    except KeyboardInterrupt:  # before training started or while writing: nothing kept
+        typer.echo("interrupted; nothing written", err=True)
+        raise typer.Exit(130)
     if result.interrupted:
         typer.echo(f"interrupted after {result.episodes_done} of {cfg.train.episodes} "
                    f"episodes; partial tables written to {out} (status: interrupted)", err=True)
