@@ -125,7 +125,7 @@ class Config:
     """Everything one training needs; `config.yaml` in a run directory is this, resolved."""
 
     scenario: Scenario = _doc("a built-in name (single, a-f) or an inline scenario mapping",
-                              default_factory=lambda: Scenario(**builtin_scenarios()["f"]))
+                              default_factory=lambda: Scenario(**builtin_scenarios()[DEFAULT_SCENARIO]))
     algorithm: Literal["double", "double_paper", "single"] = _doc(
         "double: van Hasselt's target; double_paper: the paper's printed max_a' B(s', a'); "
         "single: Q-learning", default="double")
@@ -136,6 +136,10 @@ class Config:
 
 
 # ---------------------------------------------------------------------------- loading
+
+DEFAULT_SCENARIO = "f"
+INLINE_REQUIRED = ("name", "goals", "starts")
+
 
 def builtin_scenarios() -> dict[str, dict]:
     """The scenarios shipped with the package (minibots/scenarios.yaml), by name."""
@@ -184,8 +188,10 @@ def apply_overrides(data: dict, overrides: list[str]) -> dict:
     for text in overrides:
         key, value = parse_override(text)
         parts = key.split(".")
-        if parts[0] == "scenario" and len(parts) > 1 and isinstance(data.get("scenario"), str):
-            data["scenario"] = dict(_scenario_mapping(data["scenario"]))
+        if parts[0] == "scenario" and len(parts) > 1 and not isinstance(data.get("scenario"),
+                                                                         dict):
+            # Editing a named (or the default) scenario: start from its full mapping.
+            data["scenario"] = dict(_scenario_mapping(data.get("scenario", DEFAULT_SCENARIO)))
         node = data
         for depth, part in enumerate(parts[:-1]):
             child = node.get(part)
@@ -236,6 +242,11 @@ def _scenario_mapping(value: Any) -> Any:
             raise ConfigError(f"scenario = {value!r}: expected one of {', '.join(known)} "
                               f"or an inline scenario mapping")
         return known[value]
+    if isinstance(value, dict):
+        missing = [k for k in INLINE_REQUIRED if k not in value]
+        if missing:
+            raise ConfigError(f"scenario: an inline scenario needs {', '.join(INLINE_REQUIRED)}; "
+                              f"missing {', '.join(missing)}")
     return value
 
 
@@ -326,7 +337,9 @@ def documented_defaults() -> str:
              "# A config file sets only what differs; `--set KEY=VALUE` overrides any key.",
              "# Built-in scenarios: " + ", ".join(builtin_scenarios()) +
              " (minibots/scenarios.yaml); the default",
-             "# below is scenario f written out inline, the form a new scenario takes.", ""]
+             "# below is scenario f written out inline, the form a new scenario takes; an inline",
+             "# scenario must give name, goals and starts, the rest default to a 30 cm board,",
+             "# the central 7 x 7 zone and min_spacing_cm 0.", ""]
 
     def emit(cls, obj, indent):
         hints = typing.get_type_hints(cls)

@@ -80,6 +80,16 @@ def curve_episodes(total: int, points: int) -> list[int]:
     return sorted({max(1, round(k * total / points)) for k in range(1, points + 1)}) if points else []
 
 
+def _allocate_tables(shape: tuple[int, ...]) -> np.ndarray:
+    """Zeroed Q tables, or a clear error when they cannot fit in memory."""
+    need = int(np.prod(shape)) * 8
+    try:
+        return np.zeros(shape)
+    except MemoryError:
+        raise MinibotsError(f"the Q tables need {need / 2**30:,.1f} GiB, more than this machine "
+                            f"can allocate: lower train.runs or scenario.board_cm") from None
+
+
 def train(config: Config, progress: Callable[[Progress], None] | None = None,
           chunk_seconds: float = 0.5) -> TrainResult:
     """Train ``config.train.runs`` independent runs; Ctrl-C stops after the current chunk.
@@ -91,7 +101,7 @@ def train(config: Config, progress: Callable[[Progress], None] | None = None,
     t = config.train
     robots = world.cell.shape[0]
     tables = 1 if rules.algorithm == SINGLE else 2
-    q = np.zeros((t.runs, robots, world.n_states, tables, N_ACTIONS))
+    q = _allocate_tables((t.runs, robots, world.n_states, tables, N_ACTIONS))
     rng = seeding.states(t.seed, t.runs, seeding.TRAIN)
     curve_rng = seeding.states(t.seed, t.runs, seeding.CURVE)
     counters = np.zeros((t.runs, 3), np.int64)

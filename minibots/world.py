@@ -13,6 +13,7 @@ from .kernels.grid import (DOUBLE, DOUBLE_PAPER, FAR, FREE, MAX_START_DRAWS, MED
                            OTHER_GOAL, OWN_GOAL, SINGLE, ZONE, Rules, World)
 
 BODY_DIAMETER_CM = 5
+MAX_BOARD_CM = 1000
 NEAR_CM, MEDIUM_CM = 6, 10          # distance classes: (5, 6], (6, 10], > 10
 _RANGE = re.compile(r"^\s*(-?\d+(?:\.\d+)?)\s*(?:(?:\+-|±|\+/-)\s*(\d+(?:\.\d+)?))?\s*$")
 ALGORITHMS = {"single": SINGLE, "double": DOUBLE, "double_paper": DOUBLE_PAPER}
@@ -88,6 +89,9 @@ def _start_candidates(scenario: Scenario, size: int, n: int) -> list[list[tuple[
 
 def build_world(scenario: Scenario) -> World:
     """Validated kernel arrays of a scenario; ConfigError names the offending key."""
+    if scenario.board_cm > MAX_BOARD_CM:
+        raise ConfigError(f"scenario.board_cm = {scenario.board_cm}: expected at most "
+                          f"{MAX_BOARD_CM} (tables grow with the square of the board)")
     size = scenario.board_cm + 1
     zone = _zone_mask(scenario, size)
     if not isinstance(scenario.goals, list) or not scenario.goals:
