@@ -195,7 +195,7 @@ def joint_step(world, rules, x, y, parked, d2_old, g_old, actions, order,
         new_y[i] = y[i] + ACTION_DY[a]
         step_len[i] = SQRT2 if a % 2 == 1 else 1.0
         f, arr = _place(world, i, new_x[i], new_y[i])
-        fail[i] = f
+        fail[i] |= f  # keeps a collision flagged by a robot that moved earlier
         arrived[i] = arr
         if rules.sequential:
             # Checked against the others' current positions (moved or not yet).
