@@ -94,7 +94,7 @@ def epsilon_at(rules, episode):
     return rules.eps_start * rules.eps_decay ** (episode // rules.eps_every)
 
 
-@njit(**JIT)
+@njit(**INLINE_JIT)
 def _counts(parked, i, j, parked_obstacles):
     """Whether the pair (i, j) enters distances and collisions."""
     if parked[i] and parked[j]:
@@ -102,7 +102,7 @@ def _counts(parked, i, j, parked_obstacles):
     return parked_obstacles or not (parked[i] or parked[j])
 
 
-@njit(**JIT)
+@njit(**INLINE_JIT)
 def pair_distances(world, rules, x, y, parked, d2, fail, mark_collisions):
     """Squared distance from every robot to its nearest counted other robot, into d2.
 
@@ -127,7 +127,7 @@ def pair_distances(world, rules, x, y, parked, d2, fail, mark_collisions):
                 fail[j] |= COLLISION
 
 
-@njit(**JIT)
+@njit(**INLINE_JIT)
 def draw_starts(world, rng, x, y):
     """Draw start points by joint rejection until every pair is far enough apart.
 
@@ -153,7 +153,7 @@ def draw_starts(world, rng, x, y):
     return False
 
 
-@njit(**JIT)
+@njit(**INLINE_JIT)
 def _place(world, i, px, py):
     """Failure flags and arrival of robot i standing at (px, py)."""
     size = world.size
@@ -167,7 +167,7 @@ def _place(world, i, px, py):
     return 0, code == OWN_GOAL
 
 
-@njit(**JIT)
+@njit(**INLINE_JIT)
 def joint_step(world, rules, x, y, parked, d2_old, g_old, actions, order,
                new_x, new_y, fail, arrived, d2_new, g_new, step_len, reward):
     """One joint step of all unparked robots; returns whether any robot failed.

@@ -18,8 +18,7 @@ from numba import njit, prange
 
 from .grid import (DOUBLE, N_ACTIONS, SINGLE, SQRT2, STEP_LIMIT, draw_starts,
                    encode_state, epsilon_at, joint_step, pair_distances)
-from .options import INLINE_JIT, JIT, PARALLEL_JIT
-from .nrt import hold
+from .options import INLINE_JIT, JIT, PARALLEL_JIT, SERIAL_JIT
 from .rng import below, coin, uniform
 
 # Columns of the per-run test statistics written by evaluate_runs.
@@ -54,58 +53,52 @@ class Buffers(NamedTuple):
 
 
 @njit(**INLINE_JIT)
-def _value(q, i, s, a, two):
-    """Q(s, a) of a single table, or A(s, a) + B(s, a) of a double one."""
-    return q[i, s, 0, a] + q[i, s, 1, a] if two else q[i, s, 0, a]
+def _value(q, i, s, a, t, two):
+    """Q_t(s, a), or A(s, a) + B(s, a) when ``two`` (t is then 0)."""
+    return q[i, s, t, a] + (q[i, s, 1, a] if two else 0.0)
 
 
 @njit(**INLINE_JIT)
 def _argmax(q, i, s, table, rng):
-    """argmax_a of table ``table`` (or of A + B when table is -1), ties broken uniformly."""
+    """argmax_a of table ``table`` (or of A + B when table is -1), ties broken uniformly.
+
+    Branch-light: the maximum first, then the tied actions are counted; a random draw
+    picks among them only when there are several.
+    """
     two = table < 0
     t = max(table, 0)
-    best = -np.inf
+    best = _value(q, i, s, 0, t, two)
+    for a in range(1, N_ACTIONS):
+        best = max(best, _value(q, i, s, a, t, two))
     count = 0
     best_a = 0
-    for a in range(N_ACTIONS):
-        v = _value(q, i, s, a, two) if two else q[i, s, t, a]
-        if v > best:
-            best = v
-            best_a = a
-            count = 1
-        elif v == best:
-            count += 1
+    for a in range(N_ACTIONS - 1, -1, -1):
+        hit = _value(q, i, s, a, t, two) == best
+        count += hit
+        best_a = a if hit else best_a
     if count > 1:
         pick = below(rng, count)
         for a in range(N_ACTIONS):
-            v = _value(q, i, s, a, two) if two else q[i, s, t, a]
-            if v == best:
+            if _value(q, i, s, a, t, two) == best:
                 if pick == 0:
                     best_a = a
                     break
                 pick -= 1
-    hold(q)
-    hold(rng)
     return best_a
 
 
 @njit(**INLINE_JIT)
 def greedy_action(q, i, s, rng):
     """argmax_a of Q (single) or A + B (double) at state s, ties broken uniformly."""
-    a = _argmax(q, i, s, -1 if q.shape[2] == 2 else 0, rng)
-    hold(q)
-    hold(rng)
-    return a
+    return _argmax(q, i, s, -1 if q.shape[2] == 2 else 0, rng)
 
 
 @njit(**INLINE_JIT)
 def choose_action(q, i, s, eps, rng):
     """Epsilon-greedy action of robot i at state s."""
-    explore = eps > 0.0 and uniform(rng) < eps
-    a = below(rng, N_ACTIONS) if explore else greedy_action(q, i, s, rng)
-    hold(q)
-    hold(rng)
-    return a
+    if eps > 0.0 and uniform(rng) < eps:
+        return below(rng, N_ACTIONS)
+    return greedy_action(q, i, s, rng)
 
 
 @njit(**INLINE_JIT)
@@ -131,11 +124,9 @@ def update(q, rules, i, s, a, r, s2, terminal, discount, rng):
         else:
             target += discount * _max(q, i, s2, 1 - t)
     q[i, s, t, a] += rules.eta * (target - q[i, s, t, a])
-    hold(q)
-    hold(rng)
 
 
-@njit(**JIT)
+@njit(**INLINE_JIT)
 def run_episode(q, world, rules, rng, buf, eps, learn):
     """Play one episode of run r; learn from it if ``learn``.
 
@@ -230,10 +221,9 @@ def make_buffers(n):
                    i[11], i[12], i[13], f[0], f[1], b[0], b[1])
 
 
-@njit(**JIT)
-def train_run(q, rng, world, rules, first_episode, last_episode, counters):
+@njit(**SERIAL_JIT)
+def train_run(q, rng, world, rules, buf, first_episode, last_episode, counters):
     """Serial training of one run on episodes [first_episode, last_episode)."""
-    buf = make_buffers(q.shape[0])
     for e in range(first_episode, last_episode):
         flags, success, steps, _, _ = run_episode(
             q, world, rules, rng, buf, epsilon_at(rules, e), True)
@@ -251,13 +241,13 @@ def train_chunk(q, rng, world, rules, first_episode, last_episode, counters):
     counters[r] accumulates (robot-steps, training successes, start-draw failure).
     """
     for r in prange(q.shape[0]):
-        train_run(q[r], rng[r], world, rules, first_episode, last_episode, counters[r])
+        train_run(q[r], rng[r], world, rules, make_buffers(q.shape[1]), first_episode,
+                  last_episode, counters[r])
 
 
-@njit(**JIT)
-def evaluate_run(q, rng, world, rules, episodes, out):
+@njit(**SERIAL_JIT)
+def evaluate_run(q, rng, world, rules, buf, episodes, out):
     """Greedy test of one run; out gets the counts and sums named by STAT_COLUMNS."""
-    buf = make_buffers(q.shape[0])
     out[:] = 0.0
     for _ in range(episodes):
         flags, success, _, path_cm, path_steps = run_episode(
@@ -283,4 +273,4 @@ def evaluate_run(q, rng, world, rules, episodes, out):
 def evaluate_runs(q, rng, world, rules, episodes, stats):
     """Greedy test (epsilon 0, no learning) of every run on ``episodes`` fresh episodes."""
     for r in prange(q.shape[0]):
-        evaluate_run(q[r], rng[r], world, rules, episodes, stats[r])
+        evaluate_run(q[r], rng[r], world, rules, make_buffers(q.shape[1]), episodes, stats[r])
