@@ -1,9 +1,10 @@
 """Tabular single / double Q-learning over many independent runs (method.md section 5).
 
-Three layers: ``run_episode`` is the serial unit of work (one episode of one run, learning
-or greedy); ``train_chunk`` and ``evaluate_runs`` ``prange`` over runs. Each run owns its
-tables ``q[r]`` (robots, states, tables, actions), its generator ``rng[r]`` and its row of
-the episode buffers, so results are identical for any thread count and chunking.
+Three layers: ``run_episode`` is the unit of work (one episode of one run, learning or
+greedy), ``train_run`` / ``evaluate_run`` loop over one run's episodes, and
+``train_chunk`` / ``evaluate_runs`` ``prange`` over runs. Each run owns its tables ``q[r]``
+(robots, states, tables, actions), its generator ``rng[r]`` and its episode buffers, so
+results are identical for any thread count and chunking.
 
 Random draws, in order, per joint step: for each unparked robot in index order its action
 (a uniform if epsilon > 0, then an action index if exploring, or a tie index if several
@@ -19,6 +20,7 @@ from numba import njit, prange
 from .grid import (DOUBLE, N_ACTIONS, SINGLE, SQRT2, STEP_LIMIT, draw_starts,
                    encode_state, epsilon_at, joint_step, pair_distances)
 from .options import INLINE_JIT, JIT, PARALLEL_JIT, SERIAL_JIT
+from .prefetch import prefetch
 from .rng import below, coin, uniform
 
 # Columns of the per-run test statistics written by evaluate_runs.
@@ -41,6 +43,7 @@ class Buffers(NamedTuple):
     g: np.ndarray
     g_new: np.ndarray
     state: np.ndarray
+    state_new: np.ndarray
     action: np.ndarray
     order: np.ndarray
     fail: np.ndarray
@@ -127,15 +130,23 @@ def update(q, rules, i, s, a, r, s2, terminal, discount, rng):
 
 
 @njit(**INLINE_JIT)
+def _prefetch_rows(q, i, s):
+    """Request robot i's table rows at state s (both tables of double Q)."""
+    for t in range(q.shape[2]):
+        prefetch(q, i, s, t)
+
+
+@njit(**INLINE_JIT)
 def run_episode(q, world, rules, rng, buf, eps, learn):
-    """Play one episode of run r; learn from it if ``learn``.
+    """Play one episode of one run; learn from it if ``learn``.
 
     Returns (failure flags, success, robot-steps, path cm, path moves), the path being the
     mean over robots; flags is -1 if no start could be drawn.
     """
     x, y, nx, ny = buf.x, buf.y, buf.new_x, buf.new_y
     d2, d2n, g, gn = buf.d2, buf.d2_new, buf.g, buf.g_new
-    state, action, order, fail = buf.state, buf.action, buf.order, buf.fail
+    state, state_new, action = buf.state, buf.state_new, buf.action
+    order, fail = buf.order, buf.fail
     straight, diagonal, step_len = buf.straight, buf.diagonal, buf.step_len
     reward, parked, arrived = buf.reward, buf.parked, buf.arrived
     n = x.shape[0]
@@ -150,6 +161,7 @@ def run_episode(q, world, rules, rng, buf, eps, learn):
     pair_distances(world, rules, x, y, parked, d2, fail, False)
     for i in range(n):
         state[i] = encode_state(world, x[i], y[i], d2[i], 0)
+        _prefetch_rows(q, i, state[i])
     gamma_diagonal = rules.gamma ** SQRT2 if rules.discount_per_cm else rules.gamma
     flags = 0
     success = False
@@ -167,6 +179,11 @@ def run_episode(q, world, rules, rng, buf, eps, learn):
                               nx, ny, fail, arrived, d2n, gn, step_len, reward)
         last = t == rules.max_steps - 1
         for i in range(n):
+            state_new[i] = 0
+            if not (parked[i] or any_fail or arrived[i]):
+                state_new[i] = encode_state(world, nx[i], ny[i], d2n[i], gn[i])
+                _prefetch_rows(q, i, state_new[i])
+        for i in range(n):
             if parked[i]:
                 continue
             robot_steps += 1
@@ -180,9 +197,7 @@ def run_episode(q, world, rules, rng, buf, eps, learn):
             if last and not terminal and rules.truncation_fail:
                 rew = -rules.L
                 terminal = True
-            s2 = 0
-            if not (any_fail or arrived[i]):
-                s2 = encode_state(world, nx[i], ny[i], d2n[i], gn[i])
+            s2 = state_new[i]
             if learn:
                 disc = gamma_diagonal if diag else rules.gamma
                 update(q, rules, i, state[i], action[i], rew, s2, terminal, disc, rng)
@@ -214,11 +229,11 @@ def run_episode(q, world, rules, rng, buf, eps, learn):
 @njit(**JIT)
 def make_buffers(n):
     """Episode scratch for one run of n robots, allocated by (and private to) its thread."""
-    i = np.zeros((14, n), np.int64)
+    i = np.zeros((15, n), np.int64)
     f = np.zeros((2, n), np.float64)
     b = np.zeros((2, n), np.bool_)
     return Buffers(i[0], i[1], i[2], i[3], i[4], i[5], i[6], i[7], i[8], i[9], i[10],
-                   i[11], i[12], i[13], f[0], f[1], b[0], b[1])
+                   i[11], i[12], i[13], i[14], f[0], f[1], b[0], b[1])
 
 
 @njit(**SERIAL_JIT)
