@@ -54,7 +54,7 @@ def train(
         cfg = load_config(config, set_ or [])
         check_destination(out, overwrite)
         _set_threads(threads)
-        with _progress_bar(cfg.train.episodes, quiet) as progress:
+        with _ProgressBar(cfg.train.episodes, quiet) as progress:
             result = run_training(cfg, progress=progress)
         doc = write_run(out, result, overwrite=overwrite)
     except MinibotsError as exc:
@@ -110,7 +110,7 @@ def bench(
         _fail(str(exc))
 
 
-class _progress_bar:
+class _ProgressBar:
     """A rich progress bar over training episodes (silent when quiet)."""
 
     def __init__(self, total: int, quiet: bool):
@@ -138,7 +138,3 @@ class _progress_bar:
         if not self.quiet:
             self.bar.stop()
         return False
-
-
-def main() -> None:  # pragma: no cover - console entry point
-    app()

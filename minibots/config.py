@@ -232,10 +232,12 @@ def to_dict(config: Any) -> dict:
 
 
 def dump_yaml(config: Config) -> str:
+    """The resolved config as YAML (what a run directory's config.yaml holds)."""
     return yaml.safe_dump(to_dict(config), sort_keys=False, default_flow_style=None)
 
 
 def _scenario_mapping(value: Any) -> Any:
+    """A built-in scenario's mapping by name, or a checked inline mapping as given."""
     if isinstance(value, str):
         known = builtin_scenarios()
         if value not in known:
