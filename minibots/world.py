@@ -116,7 +116,9 @@ def build_world(scenario: Scenario) -> World:
             if (x, y) in goal_set:
                 raise ConfigError(f"{key}: start point ({x}, {y}) is the goal of robot "
                                   f"{goal_set[(x, y)]}")
-    min_spacing2 = math.ceil(scenario.min_spacing_cm ** 2 - 1e-9)
+    # The rule's spacing, and always more than a body diameter (no collision at the start).
+    min_spacing2 = max(math.ceil(scenario.min_spacing_cm ** 2 - 1e-9),
+                       BODY_DIAMETER_CM ** 2 + 1)
     _check_satisfiable(candidates, min_spacing2, scenario.min_spacing_cm)
 
     cell = np.full((n, size, size), FREE, np.int8)
@@ -154,7 +156,6 @@ def _check_satisfiable(candidates, min_spacing2: int, min_spacing_cm: float) -> 
         return
     rng = np.random.default_rng(0)
     pools = [np.array(c) for c in candidates]
-    need = max(min_spacing2, BODY_DIAMETER_CM ** 2 + 1)
     left = MAX_START_DRAWS
     while left > 0:
         batch = min(left, 20_000)
@@ -162,7 +163,7 @@ def _check_satisfiable(candidates, min_spacing2: int, min_spacing_cm: float) -> 
         ok = np.ones(batch, bool)
         for i in range(n):
             for j in range(i + 1, n):
-                ok &= ((pts[:, i] - pts[:, j]) ** 2).sum(axis=1) >= need
+                ok &= ((pts[:, i] - pts[:, j]) ** 2).sum(axis=1) >= min_spacing2
         if ok.any():
             return
         left -= batch

@@ -46,7 +46,7 @@ class World(NamedTuple):
     goal_y: np.ndarray        # int64 (robots,)
     start_cells: np.ndarray   # int64 (robots, max candidates): flat x * size + y
     start_count: np.ndarray   # int64 (robots,): candidates per robot
-    min_spacing2: int         # squared minimum start spacing (cm^2)
+    min_spacing2: int         # least squared distance between start points (cm^2)
     closeness: np.ndarray     # float64 (no_neighbour + 1,): 1 - sqrt(d2) / D; 0 at no_neighbour
     dist_class: np.ndarray    # int64 (no_neighbour + 1,): NEAR / MEDIUM / FAR of d2
     no_neighbour: int         # d2 sentinel when no other robot counts
@@ -146,7 +146,7 @@ def draw_starts(world, rng, x, y):
                 dx = x[i] - x[j]
                 dy = y[i] - y[j]
                 e = dx * dx + dy * dy
-                if e < world.min_spacing2 or e <= 25:
+                if e < world.min_spacing2:
                     ok = False
         if ok:
             return True
