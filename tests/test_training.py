@@ -102,3 +102,11 @@ def test_other_algorithms_learn_scenario_a(algorithm):
     result = train(cfg)
     assert result.q.shape[3] == (1 if algorithm == "single" else 2)
     assert result.test[0]["success_rate"] >= 0.95
+
+
+def test_compiled_kernels_are_cached_on_disk():
+    import minibots.kernels
+
+    train(from_dict({**TINY, "train": {**TINY["train"], "episodes": 10, "runs": 1}}))
+    index = {p.name.split("-")[0] for p in minibots.kernels.CACHE_DIR.rglob("*.nbi")}
+    assert {"learning.train_chunk", "learning.evaluate_runs"} <= index

@@ -1,7 +1,8 @@
 """The one home for numba compilation flags used by every kernel."""
 
-# cache=True: compiled kernels are written next to their modules and reused on the next
-# start. fastmath stays off so results do not depend on instruction reassociation.
+# cache=True: compiled kernels are written to disk (kernels/__init__.py picks the folder)
+# and reused on the next start. fastmath stays off so results do not depend on
+# instruction reassociation.
 JIT = dict(cache=True, nogil=True, fastmath=False, error_model="numpy")
 PARALLEL_JIT = dict(JIT, parallel=True)
 # Helpers of the step loop are inlined at numba-IR level into the serial kernels: a call
