@@ -37,16 +37,19 @@ RATE_KEYS = ("success_rate", "no_failure_rate", "truncation_rate", "path_length_
 
 
 def check_destination(out: Path, overwrite: bool) -> None:
-    """Refuse an existing output directory unless overwrite; check the parent is writable."""
+    """Refuse an existing output directory unless overwrite, or a place that cannot be
+    written; missing parent directories are fine (write_run creates them)."""
     if out.exists() and not overwrite:
         raise MinibotsError(f"output directory {out} exists; pass --overwrite to replace it")
     if out.exists() and not out.is_dir():
         raise MinibotsError(f"output path {out} exists and is not a directory")
-    parent = out.resolve().parent
-    if not parent.exists():
-        raise MinibotsError(f"parent directory {parent} of --out does not exist")
-    if not os.access(parent, os.W_OK):
-        raise MinibotsError(f"cannot write to {parent}")
+    ancestor = out.resolve().parent
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise MinibotsError(f"cannot create {out}: {ancestor} is not a directory")
+    if not os.access(ancestor, os.W_OK):
+        raise MinibotsError(f"cannot write to {ancestor}")
 
 
 def versions() -> dict:
@@ -131,6 +134,7 @@ def write_run(out: Path, result: TrainResult, overwrite: bool = False) -> dict:
     out = Path(out)
     check_destination(out, overwrite)
     doc = summary(result)
+    out.resolve().parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.resolve().parent))
     try:
         (tmp / "config.yaml").write_text(dump_yaml(result.config))

@@ -232,16 +232,24 @@ def test_existing_out_needs_overwrite(tmp_path, empty_config):
     assert listing(tmp_path) == {"out", "empty.yaml"}, "temporary directory left behind"
 
 
-def test_out_that_is_a_file_or_has_no_parent(tmp_path, empty_config):
+def test_out_that_is_a_file_or_below_one(tmp_path, empty_config):
     afile = tmp_path / "afile"
     afile.write_text("x")
     assert_clean_error(run_cli("train", "-c", empty_config, "-o", afile, "--overwrite",
                                *sets(TINY)), str(afile), "not a directory")
     assert afile.read_text() == "x"
+    assert_clean_error(run_cli("train", "-c", empty_config, "-o", afile / "sub",
+                               *sets(TINY)), "not a directory")
+
+
+def test_missing_parents_are_created_only_for_a_good_run(tmp_path, empty_config):
     orphan = tmp_path / "no" / "such" / "out"
-    assert_clean_error(run_cli("train", "-c", empty_config, "-o", orphan, *sets(TINY)),
-                       "does not exist")
-    assert not (tmp_path / "no").exists()
+    bad = run_cli("train", "-c", empty_config, "-o", orphan, *sets(TINY),
+                  "--set", "train.runs=0")
+    assert bad.returncode == 2 and not (tmp_path / "no").exists()
+    good = run_cli("train", "-c", empty_config, "-o", orphan, *sets(TINY))
+    assert good.returncode == 0, good.stderr
+    assert (orphan / "summary.json").exists()
 
 
 # ------------------------------------------------------------------ train: end to end
