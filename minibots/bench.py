@@ -28,13 +28,14 @@ def run_bench(scenario: str, algorithm: str, runs: int, episodes: int, every: in
     """Yield report lines: aggregate throughput on all cores, then one run on one thread."""
     import numba
 
+    measured = _config(scenario, algorithm, runs, episodes, every)  # validates the options
     threads = numba.get_num_threads()
     yield (f"scenario {scenario}, {algorithm} Q, {runs} runs x {episodes:,} episodes, "
            f"epsilon.every {every}, {threads} threads")
     tic = time.perf_counter()
     train(_config(scenario, algorithm, 1, 10, 1))  # compile, or load the cached kernels
     yield f"  kernels ready in {time.perf_counter() - tic:.1f} s"
-    result = train(_config(scenario, algorithm, runs, episodes, every))
+    result = train(measured)
     eps, steps = _rates(result)
     yield (f"  all cores : {eps:>10,.0f} episodes/s {steps / 1e6:7.1f} M robot-steps/s "
            f"({result.train_seconds:.1f} s training)")

@@ -39,7 +39,7 @@ def train(
     config: Path = typer.Option(..., "--config", "-c", help="YAML config file (see configs/)."),
     out: Path = typer.Option(..., "--out", "-o", help="Run directory to create."),
     set_: Optional[list[str]] = typer.Option(None, "--set", help=SET_HELP),
-    overwrite: bool = typer.Option(False, help="Replace --out if it exists."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace --out if it exists."),
     threads: int = typer.Option(0, help="Numba threads (0 = all cores)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:

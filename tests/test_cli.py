@@ -371,3 +371,14 @@ def test_inline_six_robot_scenario_trains(tmp_path):
         assert tables["q_a"].shape == (1, 6, STATES, 8)
         assert tables["q_b"].shape == (1, 6, STATES, 8)
     assert load_config(out / "config.yaml").scenario.goals == HEXA_SCENARIO["goals"]
+
+
+def test_bench_prints_throughput_on_a_tiny_budget():
+    proc = run_cli("bench", "--runs", "2", "--episodes", "2000", "--every", "1",
+                   "--single-episodes", "500")
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert "all cores" in lines[2] and "one thread" in lines[3]
+    assert all("episodes/s" in l and "M robot-steps/s" in l for l in lines[2:4])
+    assert "peak resident memory" in lines[4]
+    assert_clean_error(run_cli("bench", "--runs", "0"), "train.runs", "0")
