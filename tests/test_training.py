@@ -64,8 +64,9 @@ def test_driver_is_deterministic_and_counts_steps():
     a, b = train(cfg), train(cfg, chunk_seconds=0.001)
     assert np.array_equal(a.q, b.q)
     assert a.test == b.test
-    assert a.episodes_done == 3000 and a.robot_steps == b.robot_steps > 3000 * 4 * 0
-    assert a.robot_steps >= 3000  # at least one robot moves in every episode
+    assert a.episodes_done == b.episodes_done == 3000
+    assert a.robot_steps == b.robot_steps
+    assert a.robot_steps >= 3000 * 4  # every robot moves at least once per episode
 
 
 def test_curve_points_are_even_and_end_at_the_budget():
