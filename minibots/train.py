@@ -15,7 +15,7 @@ import numpy as np
 from . import seeding
 from .config import Config
 from .errors import MinibotsError
-from .kernels.grid import N_ACTIONS, SINGLE, epsilon_at
+from .kernels.grid import N_ACTIONS, SINGLE, Rules, World, epsilon_at
 from .kernels.learning import STAT_COLUMNS, evaluate_runs, train_chunk
 from .world import build_rules, build_world_for
 
@@ -65,9 +65,9 @@ def stats_to_rows(stats: np.ndarray) -> list[dict]:
     return rows
 
 
-def evaluate_tables(q: np.ndarray, config: Config, episodes: int, rng: np.ndarray) -> list[dict]:
+def evaluate_tables(q: np.ndarray, world: World, rules: Rules, episodes: int,
+                    rng: np.ndarray) -> list[dict]:
     """Greedy test of every run's tables on ``episodes`` episodes drawn from ``rng``."""
-    world, rules = build_world_for(config), build_rules(config)
     stats = np.zeros((q.shape[0], len(STAT_COLUMNS)))
     evaluate_runs(q, rng, world, rules, episodes, stats)
     if stats[:, STAT_COLUMNS.index("start_failed")].any():
@@ -125,7 +125,7 @@ def train(config: Config, progress: Callable[[Progress], None] | None = None,
             # Aim for chunk_seconds per call, growing at most 4x at a time.
             chunk = int(min(chunk * 4, max(64, episodes * chunk_seconds / max(elapsed, 1e-6))))
             if done in stops:
-                rows = evaluate_tables(q, config, config.eval.curve_episodes, curve_rng)
+                rows = evaluate_tables(q, world, rules, config.eval.curve_episodes, curve_rng)
                 eps = epsilon_at(rules, done - 1)
                 for row in rows:
                     result.curve.append({"run": row["run"], "episode": done, "epsilon": eps,
@@ -143,6 +143,6 @@ def train(config: Config, progress: Callable[[Progress], None] | None = None,
     result.robot_steps = int(counters[:, 0].sum())
     if not result.interrupted:
         test_seed = t.seed if config.eval.seed is None else config.eval.seed
-        result.test = evaluate_tables(q, config, config.eval.episodes,
+        result.test = evaluate_tables(q, world, rules, config.eval.episodes,
                                       seeding.states(test_seed, t.runs, seeding.TEST))
     return result
