@@ -124,8 +124,9 @@ class Eval:
 class Config:
     """Everything one training needs; `config.yaml` in a run directory is this, resolved."""
 
-    scenario: Scenario = _doc("a built-in name (single, a-f) or an inline scenario mapping",
-                              default_factory=lambda: Scenario(**builtin_scenarios()[DEFAULT_SCENARIO]))
+    scenario: Scenario = _doc(
+        "a built-in name (single, a-f) or an inline scenario mapping",
+        default_factory=lambda: Scenario(**builtin_scenarios()[DEFAULT_SCENARIO]))
     algorithm: Literal["double", "double_paper", "single"] = _doc(
         "double: van Hasselt's target; double_paper: the paper's printed max_a' B(s', a'); "
         "single: Q-learning", default="double")

@@ -77,7 +77,7 @@ def evaluate_tables(q: np.ndarray, world: World, rules: Rules, episodes: int,
 
 def curve_episodes(total: int, points: int) -> list[int]:
     """Episode counts after which the learning curve is sampled (evenly spaced, last = total)."""
-    return sorted({max(1, round(k * total / points)) for k in range(1, points + 1)}) if points else []
+    return sorted({max(1, round(k * total / points)) for k in range(1, points + 1)})
 
 
 def _allocate_tables(shape: tuple[int, ...]) -> np.ndarray:

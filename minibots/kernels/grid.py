@@ -148,6 +148,9 @@ def draw_starts(world, rng, x, y):
                 e = dx * dx + dy * dy
                 if e < world.min_spacing2:
                     ok = False
+                    break
+            if not ok:
+                break
         if ok:
             return True
     return False
