@@ -110,6 +110,142 @@ def bench(
         _fail(str(exc))
 
 
+@app.command()
+def evaluate(
+    run: list[Path] = typer.Option(..., "--run", "-r", help="Run directory written by "
+                                   "`minibots train`. Repeatable: one table row each."),
+    out: Path = typer.Option(..., "--out", "-o", help="Table 2 CSV to write: one row per "
+                             "run directory, both readings of success and path, rates in %, "
+                             "paths in cm (path_steps in moves), mean and std over runs."),
+    episodes: int = typer.Option(1000, help="Greedy test episodes per run."),
+    seed: Optional[int] = typer.Option(None, help="Master seed of the test episodes "
+                                       "(default: each run's eval.seed, else train.seed, "
+                                       "which replays the training's final test)."),
+    per_run: Optional[Path] = typer.Option(None, "--per-run", help="Also write a CSV with "
+                                           "one row per run."),
+    markdown: Optional[Path] = typer.Option(None, help="Also write the printed tables as "
+                                            "Markdown to this file."),
+    metrics: str = typer.Option("strict", help="Reading the printed table shows: strict "
+                                "(success rate, path in cm) or paper (no-failure rate, path "
+                                "in moves); the CSV has both."),
+    record: int = typer.Option(10, help="Test episodes per run whose paths are saved, with "
+                               "the nearest-robot distances of all successful ones, to "
+                               "DIR/test_episodes.npz for `minibots plot trajectories` and "
+                               "`plot neighbours` (0: write nothing into the run "
+                               "directories)."),
+    threads: int = typer.Option(0, help="Numba threads (0 = all cores)."),
+) -> None:
+    """Test trained tables greedily and write the paper's Table 2 as CSV (and print it)."""
+    from . import evaluate as ev
+    from .errors import MinibotsError
+
+    try:
+        if metrics not in ev.METRICS:
+            raise MinibotsError(f"--metrics = {metrics!r}: expected strict or paper")
+        outputs = [(out, "--out"), (per_run, "--per-run"), (markdown, "--markdown")]
+        outputs = [(p, o) for p, o in outputs if p is not None]
+        names = [p.resolve() for p, _ in outputs]
+        if len(set(names)) < len(names):
+            raise MinibotsError("--out, --per-run and --markdown must be different files")
+        for path, option in outputs:
+            ev.check_output(path, option)
+        _set_threads(threads)
+        results = ev.evaluate(run, episodes, seed, record)
+        rows = [ev.table_row(r) for r in results]
+        text = ev.report(rows, metrics)
+        ev.write_atomic(out, ev.csv_text(rows))
+        if per_run is not None:
+            ev.write_atomic(per_run, ev.csv_text([p for r in results for p in
+                                                  ev.per_run_rows(r)], ev.PER_RUN_COLUMNS))
+        if markdown is not None:
+            ev.write_atomic(markdown, ev.report(rows, metrics, markdown=True))
+        written = [str(p) for p, _ in outputs]
+        if record:
+            written += [str(ev.write_recording(r)) for r in results]
+    except MinibotsError as exc:
+        _fail(str(exc))
+    typer.echo(text, nl=False)
+    typer.echo("wrote " + ", ".join(written))
+
+
+plot_app = typer.Typer(
+    help="The paper's figures from run directories and CSVs (PNG, or PDF/SVG by the "
+         "extension of --out). Plots only read files; they never train or test.",
+    no_args_is_help=True)
+app.add_typer(plot_app, name="plot")
+OUT_IMAGE_HELP = "Image to write: .png, .pdf or .svg."
+PLOT_METRICS_HELP = ("strict (success rate, path in cm) or paper (no-failure rate, path "
+                     "in moves).")
+
+
+def _plot(draw, *args, **kwargs) -> None:
+    from .errors import MinibotsError
+
+    try:
+        path = draw(*args, **kwargs)
+    except MinibotsError as exc:
+        _fail(str(exc))
+    typer.echo(f"wrote {path}")
+
+
+@plot_app.command("curves")
+def plot_curves(
+    run_dirs: list[Path] = typer.Argument(..., metavar="DIR...", help="Run directories "
+                                          "(their curve.csv), one colour each."),
+    out: Path = typer.Option(..., "--out", "-o", help=OUT_IMAGE_HELP),
+    metrics: str = typer.Option("strict", help=PLOT_METRICS_HELP),
+    label: Optional[list[str]] = typer.Option(None, help="Legend label per DIR, in order "
+                                              "(default: algorithm, scenario, directory)."),
+) -> None:
+    """Learning curves (Figs 5, 8, 9): success rate and path length against episodes."""
+    from .plots import plot_curves as draw
+
+    _plot(draw, run_dirs, out, metrics, label or None)
+
+
+@plot_app.command("trajectories")
+def plot_trajectories(
+    run_dir: Path = typer.Argument(..., metavar="DIR", help="Run directory evaluated by "
+                                   "`minibots evaluate` (its test_episodes.npz)."),
+    out: Path = typer.Option(..., "--out", "-o", help=OUT_IMAGE_HELP),
+    episodes: int = typer.Option(4, help="Recorded test episodes to draw."),
+    run_index: int = typer.Option(0, "--run-index", help="Which run's episodes to draw."),
+) -> None:
+    """Robot paths of greedy test episodes on the board (Figs 6, 10)."""
+    from .plots import plot_trajectories as draw
+
+    _plot(draw, run_dir, out, episodes, run_index)
+
+
+@plot_app.command("neighbours")
+def plot_neighbours(
+    run_dirs: list[Path] = typer.Argument(..., metavar="DIR...", help="Run directories "
+                                          "evaluated by `minibots evaluate`, one panel each."),
+    out: Path = typer.Option(..., "--out", "-o", help=OUT_IMAGE_HELP),
+) -> None:
+    """Distance to the nearest robot along the path of successful episodes (Fig 11)."""
+    from .plots import plot_neighbours as draw
+
+    _plot(draw, run_dirs, out)
+
+
+@plot_app.command("sweep")
+def plot_sweep(
+    csv_file: Path = typer.Argument(..., metavar="FILE.csv", help="A sweep's CSV: the "
+                                    "`minibots evaluate` columns plus the swept keys."),
+    out: Path = typer.Option(..., "--out", "-o", help=OUT_IMAGE_HELP),
+    x: str = typer.Option("reward.c", help="Column on the x axis (falls back to its last "
+                          "dotted part, e.g. c)."),
+    line: str = typer.Option("reward.k", help="Column with one line per value (falls back "
+                             "to its last dotted part, e.g. k)."),
+    metrics: str = typer.Option("strict", help=PLOT_METRICS_HELP),
+) -> None:
+    """Success rate and path length against c, one line per k, and heatmaps (Fig 7)."""
+    from .plots import plot_sweep as draw
+
+    _plot(draw, csv_file, out, x, line, metrics)
+
+
 class _ProgressBar:
     """A rich progress bar over training episodes (silent when quiet)."""
 

@@ -1,0 +1,246 @@
+"""Recorded greedy test episodes: the robots' paths behind the figures (Figs 6, 10, 11).
+
+``record_runs`` replays exactly the greedy test episodes of
+``minibots.kernels.learning.evaluate_runs`` (same rules, same order of random draws, so
+the same generator states give the same episodes) and keeps what the statistics throw
+away: every position of the first ``record`` episodes of each run, and for every
+successful episode each robot's distance to its nearest robot along its path, binned
+into NEIGHBOUR_BINS equal parts of the path. It is built from the kernels' own rule
+functions (start draws, greedy action, joint step); only the bookkeeping is new. The
+agreement with ``evaluate_runs`` is tested, and ``minibots.evaluate`` checks it on every
+evaluation.
+
+Layers as in the kernels: ``_record_run`` is one run (serial), ``_record_runs`` prange's
+over runs, ``record_runs`` is the Python driver that allocates the outputs.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit, prange
+
+from .kernels.grid import STEP_LIMIT, SQRT2, Rules, World, draw_starts, encode_state, \
+    joint_step, pair_distances
+from .kernels.learning import STAT_COLUMNS, greedy_action, make_buffers
+from .kernels.options import JIT, PARALLEL_JIT
+from .kernels.rng import below
+
+NEIGHBOUR_BINS = 10
+_STAT = {name: i for i, name in enumerate(STAT_COLUMNS)}
+_EPISODES, _SUCCESS, _NO_FAILURE = _STAT["episodes"], _STAT["success"], _STAT["no_failure"]
+_TRUNCATED, _CAUSE0 = _STAT["truncated"], _STAT["off_board"]
+_PATH_CM, _PATH_STEPS = _STAT["path_cm_sum"], _STAT["path_steps_sum"]
+_START_FAILED = _STAT["start_failed"]
+
+
+@dataclass
+class Recording:
+    """Recorded test episodes of every run (arrays indexed run, episode, step, robot).
+
+    xs, ys        int16 (runs, record, max_steps + 1, robots): lattice positions, cm;
+                  step 0 is the start, entries after an episode's end repeat its last
+                  position (which may be just off the board)
+    rewards       float32 (runs, record, max_steps, robots): reward of each joint step
+                  (0 for a parked robot)
+    steps         int32 (runs, record): joint steps of each recorded episode
+    flags         int32 (runs, record): the episode's failure causes (grid.CAUSES bits)
+    robot_flags   int32 (runs, record, robots): each robot's own failure causes
+    arrival       int32 (runs, record, robots): step at which a robot parked, -1 if never
+    neighbour_sum float64 (runs, robots, NEIGHBOUR_BINS): summed distance (cm) from a
+                  robot to its nearest other robot over the path points falling in each
+                  bin, over every successful test episode
+    neighbour_count int64 (runs, robots, NEIGHBOUR_BINS): points summed
+    stats         float64 (runs, len(STAT_COLUMNS)): evaluate_runs' statistics of the
+                  same episodes
+    """
+
+    xs: np.ndarray
+    ys: np.ndarray
+    rewards: np.ndarray
+    steps: np.ndarray
+    flags: np.ndarray
+    robot_flags: np.ndarray
+    arrival: np.ndarray
+    neighbour_sum: np.ndarray
+    neighbour_count: np.ndarray
+    stats: np.ndarray
+
+
+@njit(**JIT)
+def _bin_neighbours(px, py, moves, n, nn_sum, nn_count):
+    """Add one successful episode's nearest-robot distances per path bin.
+
+    Robot i's path is its positions at steps 0..T (T = moves[i], its last one on the
+    goal); point t falls in bin min(B - 1, B * t // T).
+    """
+    bins = nn_sum.shape[1]
+    for i in range(n):
+        T = moves[i]
+        for t in range(T + 1):
+            best = np.inf
+            for j in range(n):
+                if j != i:
+                    dx = px[t, i] - px[t, j]
+                    dy = py[t, i] - py[t, j]
+                    best = min(best, math.sqrt(dx * dx + dy * dy))
+            b = min(bins - 1, (bins * t) // max(T, 1))
+            nn_sum[i, b] += best
+            nn_count[i, b] += 1
+
+
+@njit(**JIT)
+def _record_run(q, rng, world, rules, episodes, xs, ys, rewards, steps, flags_out,
+                robot_flags, arrival, nn_sum, nn_count, out):
+    """One run's greedy test episodes, as evaluate_run plays them, recorded."""
+    n = q.shape[0]
+    buf = make_buffers(n)
+    x, y, nx, ny = buf.x, buf.y, buf.new_x, buf.new_y
+    d2, d2n, g, gn = buf.d2, buf.d2_new, buf.g, buf.g_new
+    state, action, order, fail = buf.state, buf.action, buf.order, buf.fail
+    step_len, reward, parked, arrived = buf.step_len, buf.reward, buf.parked, buf.arrived
+    px = np.zeros((rules.max_steps + 1, n), np.int64)
+    py = np.zeros((rules.max_steps + 1, n), np.int64)
+    moves = np.zeros(n, np.int64)
+    diagonal = np.zeros(n, np.int64)
+    robot_fail = np.zeros(n, np.int64)
+    arrive_at = np.zeros(n, np.int64)
+    step_reward = np.zeros((rules.max_steps, n))
+    record = xs.shape[0]
+    out[:] = 0.0
+    for e in range(episodes):
+        if not draw_starts(world, rng, x, y):
+            out[_START_FAILED] = 1.0
+            return
+        for i in range(n):
+            parked[i] = False
+            g[i] = 0
+            moves[i] = 0
+            diagonal[i] = 0
+            robot_fail[i] = 0
+            arrive_at[i] = -1
+            order[i] = i
+            px[0, i] = x[i]
+            py[0, i] = y[i]
+        pair_distances(world, rules, x, y, parked, d2, fail, False)
+        for i in range(n):
+            state[i] = encode_state(world, x[i], y[i], d2[i], 0)
+        flags = 0
+        success = False
+        n_parked = 0
+        length = 0
+        for t in range(rules.max_steps):
+            for i in range(n):
+                if not parked[i]:
+                    action[i] = greedy_action(q, i, state[i], rng)
+            if rules.sequential:
+                for i in range(n - 1, 0, -1):
+                    j = below(rng, i + 1)
+                    order[i], order[j] = order[j], order[i]
+            any_fail = joint_step(world, rules, x, y, parked, d2, g, action, order,
+                                  nx, ny, fail, arrived, d2n, gn, step_len, reward)
+            last = t == rules.max_steps - 1
+            for i in range(n):
+                step_reward[t, i] = 0.0
+                if parked[i]:
+                    continue
+                moves[i] += 1
+                if step_len[i] > 1.0:
+                    diagonal[i] += 1
+                terminal = any_fail or arrived[i]
+                rew = reward[i]
+                if last and not terminal and rules.truncation_fail:
+                    rew = -rules.L
+                step_reward[t, i] = rew
+                if not (any_fail or arrived[i]):
+                    state[i] = encode_state(world, nx[i], ny[i], d2n[i], gn[i])
+                g[i] = gn[i]
+            for i in range(n):
+                x[i] = nx[i]
+                y[i] = ny[i]
+                d2[i] = d2n[i]
+                px[t + 1, i] = x[i]
+                py[t + 1, i] = y[i]
+                flags |= fail[i]
+                robot_fail[i] |= fail[i]
+                if arrived[i]:
+                    parked[i] = True
+                    arrive_at[i] = t + 1
+                    n_parked += 1
+            length = t + 1
+            if any_fail:
+                break
+            if n_parked == n:
+                success = True
+                break
+            if last:
+                flags |= STEP_LIMIT
+        out[_EPISODES] += 1.0
+        if success:
+            path_cm = 0.0
+            path_steps = 0.0
+            for i in range(n):
+                path_cm += (moves[i] - diagonal[i]) + SQRT2 * diagonal[i]
+                path_steps += moves[i]
+            out[_SUCCESS] += 1.0
+            out[_PATH_CM] += path_cm / n
+            out[_PATH_STEPS] += path_steps / n
+            if n > 1:
+                _bin_neighbours(px, py, moves, n, nn_sum, nn_count)
+        if (flags & ~STEP_LIMIT) == 0:
+            out[_NO_FAILURE] += 1.0
+            if not success:
+                out[_TRUNCATED] += 1.0
+        for c in range(5):
+            if flags & (1 << c):
+                out[_CAUSE0 + c] += 1.0
+        if e < record:
+            steps[e] = length
+            flags_out[e] = flags
+            for i in range(n):
+                robot_flags[e, i] = robot_fail[i]
+                arrival[e, i] = arrive_at[i]
+                for t in range(rules.max_steps + 1):
+                    k = min(t, length)
+                    xs[e, t, i] = px[k, i]
+                    ys[e, t, i] = py[k, i]
+                for t in range(rules.max_steps):
+                    rewards[e, t, i] = step_reward[t, i] if t < length else 0.0
+
+
+@njit(**PARALLEL_JIT)
+def _record_runs(q, rng, world, rules, episodes, xs, ys, rewards, steps, flags, robot_flags,
+                 arrival, nn_sum, nn_count, stats):
+    for r in prange(q.shape[0]):
+        _record_run(q[r], rng[r], world, rules, episodes, xs[r], ys[r], rewards[r], steps[r],
+                    flags[r], robot_flags[r], arrival[r], nn_sum[r], nn_count[r], stats[r])
+
+
+def record_runs(q: np.ndarray, rng: np.ndarray, world: World, rules: Rules, episodes: int,
+                record: int) -> Recording:
+    """Play every run's ``episodes`` greedy test episodes from generator states ``rng``
+    (advanced in place, as evaluate_runs would) and record them.
+
+    q has the kernels' shape (runs, robots, states, tables, 8); the first ``record``
+    episodes of each run keep their full paths.
+    """
+    runs, robots = q.shape[0], q.shape[1]
+    record = min(record, episodes)
+    steps_max = rules.max_steps
+    rec = Recording(
+        xs=np.zeros((runs, record, steps_max + 1, robots), np.int16),
+        ys=np.zeros((runs, record, steps_max + 1, robots), np.int16),
+        rewards=np.zeros((runs, record, steps_max, robots), np.float32),
+        steps=np.zeros((runs, record), np.int32),
+        flags=np.zeros((runs, record), np.int32),
+        robot_flags=np.zeros((runs, record, robots), np.int32),
+        arrival=np.full((runs, record, robots), -1, np.int32),
+        neighbour_sum=np.zeros((runs, robots, NEIGHBOUR_BINS)),
+        neighbour_count=np.zeros((runs, robots, NEIGHBOUR_BINS), np.int64),
+        stats=np.zeros((runs, len(STAT_COLUMNS))))
+    _record_runs(q, rng, world, rules, episodes, rec.xs, rec.ys, rec.rewards, rec.steps,
+                 rec.flags, rec.robot_flags, rec.arrival, rec.neighbour_sum,
+                 rec.neighbour_count, rec.stats)
+    return rec
