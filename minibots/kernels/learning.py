@@ -20,7 +20,7 @@ from numba import njit, prange
 from .grid import (DOUBLE, N_ACTIONS, SINGLE, SQRT2, STEP_LIMIT, draw_starts,
                    encode_state, epsilon_at, joint_step, pair_distances)
 from .options import INLINE_JIT, JIT, PARALLEL_JIT, SERIAL_JIT
-from .prefetch import prefetch
+from .intrinsics import lowest_bit, popcount, prefetch
 from .rng import below, coin, uniform
 
 # Columns of the per-run test statistics written by evaluate_runs.
@@ -65,29 +65,22 @@ def _value(q, i, s, a, t, two):
 def _argmax(q, i, s, table, rng):
     """argmax_a of table ``table`` (or of A + B when table is -1), ties broken uniformly.
 
-    Branch-light: the maximum first, then the tied actions are counted; a random draw
-    picks among them only when there are several.
+    Branch-light: the maximum first, then the tied actions as a bit mask; a random draw
+    picks the pick-th tied action (in index order) only when there are several.
     """
     two = table < 0
     t = max(table, 0)
     best = _value(q, i, s, 0, t, two)
     for a in range(1, N_ACTIONS):
         best = max(best, _value(q, i, s, a, t, two))
-    count = 0
-    best_a = 0
-    for a in range(N_ACTIONS - 1, -1, -1):
-        hit = _value(q, i, s, a, t, two) == best
-        count += hit
-        best_a = a if hit else best_a
+    tied = 0
+    for a in range(N_ACTIONS):
+        tied |= np.int64(_value(q, i, s, a, t, two) == best) << a
+    count = popcount(tied)
     if count > 1:
-        pick = below(rng, count)
-        for a in range(N_ACTIONS):
-            if _value(q, i, s, a, t, two) == best:
-                if pick == 0:
-                    best_a = a
-                    break
-                pick -= 1
-    return best_a
+        for _ in range(below(rng, count)):
+            tied &= tied - 1  # drop the lowest tied action
+    return lowest_bit(tied)
 
 
 @njit(**INLINE_JIT)
