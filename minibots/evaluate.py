@@ -80,7 +80,7 @@ class LoadedRun:
 
     path: Path
     config: Config
-    q: np.ndarray        # (runs, robots, states, tables, 8), tables: A then B
+    q: np.ndarray | None  # (runs, robots, states, tables, 8), tables: A then B
     summary: dict
 
 
@@ -437,6 +437,7 @@ def write_atomic(path: Path, data: str | bytes) -> None:
 def recording_arrays(ev: Evaluation) -> dict[str, np.ndarray]:
     """The test_episodes.npz arrays: the recording, the board geometry and provenance."""
     from .world import BODY_DIAMETER_CM, build_world_for
+    from .kernels.grid import CAUSES as CAUSE_BITS
     from .kernels.grid import ZONE
 
     rec, c = ev.recording, ev.run.config
@@ -457,6 +458,8 @@ def recording_arrays(ev: Evaluation) -> dict[str, np.ndarray]:
         "starts": starts,
         "xs": rec.xs, "ys": rec.ys, "rewards": rec.rewards, "steps": rec.steps,
         "flags": rec.flags, "robot_flags": rec.robot_flags, "arrival": rec.arrival,
+        "causes": np.array([name for name, _ in CAUSE_BITS]),
+        "cause_bits": np.array([bit for _, bit in CAUSE_BITS], np.int64),
         "neighbour_sum": rec.neighbour_sum, "neighbour_count": rec.neighbour_count,
         "successes": rec.stats[:, 1].astype(np.int64),
     }
@@ -473,8 +476,8 @@ def write_recording(ev: Evaluation) -> Path:
 
 def evaluate(run_dirs: list[Path], episodes: int = 1000, seed: int | None = None,
              record: int = 0) -> list[Evaluation]:
-    """Load every run directory first (so a bad one fails before any test), then test
-    each."""
+    """Check every run directory first (so a bad one fails before any test), then load
+    and test each in turn; the results keep no tables."""
     if not run_dirs:
         raise MinibotsError("no run directory given: pass --run DIR (repeatable)")
     seen = set()
@@ -489,10 +492,15 @@ def evaluate(run_dirs: list[Path], episodes: int = 1000, seed: int | None = None
         raise MinibotsError(f"--record = {record}: expected an integer >= 0")
     if seed is not None and seed < 0:
         raise MinibotsError(f"--seed = {seed}: expected an integer >= 0")
-    loaded = [load_run(d) for d in run_dirs]
-    if record:
-        for run in loaded:
-            if not os.access(run.path, os.W_OK):
-                raise MinibotsError(f"cannot write {run.path / RECORDING_FILE}: {run.path} "
-                                    f"is not writable (pass --record 0 to skip recording)")
-    return [evaluate_run(run, episodes, seed, record) for run in loaded]
+    for d in run_dirs:  # check them all; keep one directory's tables in memory at a time
+        run = load_run(d)
+        if record and not os.access(run.path, os.W_OK):
+            raise MinibotsError(f"cannot write {run.path / RECORDING_FILE}: {run.path} "
+                                f"is not writable (pass --record 0 to skip recording)")
+        del run
+    results = []
+    for d in run_dirs:
+        result = evaluate_run(load_run(d), episodes, seed, record)
+        result.run.q = None  # the tables are no longer needed
+        results.append(result)
+    return results

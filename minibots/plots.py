@@ -235,6 +235,7 @@ def plot_trajectories(run_dir: Path, out: Path, episodes: int = 4, run: int = 0)
     ax = fig.subplots()
     _draw_board(ax, rec)
     robots = rec["xs"].shape[-1]
+    step_limit = dict(zip(rec["causes"].tolist(), rec["cause_bits"].tolist()))["step_limit"]
     wins = 0
     for e in range(episodes):
         length = int(rec["steps"][run, e])
@@ -249,11 +250,14 @@ def plot_trajectories(run_dir: Path, out: Path, episodes: int = 4, run: int = 0)
             if rec["robot_flags"][run, e, i]:
                 ax.plot(xs[-1], ys[-1], marker="X", ms=9, color=robot_colour(i), mec="k",
                         zorder=6)
+            elif rec["flags"][run, e] & step_limit and rec["arrival"][run, e, i] < 0:
+                ax.plot(xs[-1], ys[-1], marker="s", ms=6, color=robot_colour(i), mec="k",
+                        zorder=6)
     ax.legend(loc="upper right", fontsize="small", framealpha=0.9)
     ax.set_title(f"{ALGORITHM_LABELS.get(str(rec['algorithm']), rec['algorithm'])}, "
                  f"scenario {rec['scenario']}, run {run}: {episodes} greedy test episodes, "
-                 f"{wins} successful\n(o start, * goal, X failure; shaded: start areas, "
-                 f"grey: zone)", fontsize="medium")
+                 f"{wins} successful\n(o start, * goal, X failure, square: step limit; shaded: "
+                 f"start areas, grey: zone)", fontsize="medium")
     return save(fig, out)
 
 

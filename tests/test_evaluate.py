@@ -4,7 +4,6 @@ the recorded episodes are the evaluated ones, and bad run directories are refuse
 from __future__ import annotations
 
 import csv
-import io
 import json
 import math
 from pathlib import Path

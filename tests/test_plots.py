@@ -174,3 +174,27 @@ def test_plot_errors_write_nothing(runs, tmp_path):
     assert_plot_error(invoke("sweep", bad_csv, "--out", out), "bad.csv", "success_rate_mean")
     assert not out.exists() and not (tmp_path / "x.jpg").exists()
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_plots_never_touch_the_kernels(runs, tmp_path):
+    """Drawing every figure imports neither numba nor minibots.kernels."""
+    import subprocess
+    import sys
+
+    sweep = sweep_csv(tmp_path / "s.csv", runs)
+    code = f"""
+import sys
+from pathlib import Path
+from minibots import plots
+d, s, t = Path({str(runs['double'])!r}), Path({str(runs['single'])!r}), Path({str(tmp_path)!r})
+plots.plot_curves([d, s], t / "c.png")
+plots.plot_trajectories(d, t / "t.png")
+plots.plot_neighbours([d], t / "n.png")
+plots.plot_sweep(Path({str(sweep)!r}), t / "s.png")
+print(sorted(m for m in sys.modules if m == "numba" or m.startswith("minibots.kernels")))
+"""
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "[]"
+    assert all((tmp_path / f"{n}.png").exists() for n in "ctns")
