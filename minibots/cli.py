@@ -164,6 +164,9 @@ def evaluate(
             written += [str(ev.write_recording(r)) for r in results]
     except MinibotsError as exc:
         _fail(str(exc))
+    except KeyboardInterrupt:  # every file is written whole or not at all
+        typer.echo("interrupted", err=True)
+        raise typer.Exit(130)
     typer.echo(text, nl=False)
     typer.echo("wrote " + ", ".join(written))
 
