@@ -157,6 +157,14 @@ def draw_starts(world, rng, x, y):
 
 
 @njit(**INLINE_JIT)
+def shuffle_order(rng, order):
+    """Fisher-Yates shuffle of the move order (env.move_order = sequential)."""
+    for i in range(order.shape[0] - 1, 0, -1):
+        j = below(rng, i + 1)
+        order[i], order[j] = order[j], order[i]
+
+
+@njit(**INLINE_JIT)
 def _place(world, i, px, py):
     """Failure flags and arrival of robot i standing at (px, py)."""
     size = world.size

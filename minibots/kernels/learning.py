@@ -18,7 +18,7 @@ import numpy as np
 from numba import njit, prange
 
 from .grid import (DOUBLE, N_ACTIONS, SINGLE, SQRT2, STEP_LIMIT, draw_starts,
-                   encode_state, epsilon_at, joint_step, pair_distances)
+                   encode_state, epsilon_at, joint_step, pair_distances, shuffle_order)
 from .options import INLINE_JIT, JIT, PARALLEL_JIT, SERIAL_JIT
 from .intrinsics import lowest_bit, popcount, prefetch
 from .rng import below, coin, uniform
@@ -165,9 +165,7 @@ def run_episode(q, world, rules, rng, buf, eps, learn):
             if not parked[i]:
                 action[i] = choose_action(q, i, state[i], eps, rng)
         if rules.sequential:
-            for i in range(n - 1, 0, -1):
-                j = below(rng, i + 1)
-                order[i], order[j] = order[j], order[i]
+            shuffle_order(rng, order)
         any_fail = joint_step(world, rules, x, y, parked, d2, g, action, order,
                               nx, ny, fail, arrived, d2n, gn, step_len, reward)
         last = t == rules.max_steps - 1

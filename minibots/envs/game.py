@@ -1,0 +1,140 @@
+"""A minibots episode stepped from Python: the shared engine of both environments.
+
+It holds the scenario's World and Rules and one Board, and calls the jitted
+``kernels.game`` functions, which run training's own rule code. Agents are robot
+indices here; the environment classes add names, spaces and dictionaries.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..config import Config, from_dict, load_config
+from ..errors import ConfigError
+from ..kernels.game import make_board, start_game, state_index, step_game
+from ..kernels.grid import CAUSES, N_ACTIONS
+from ..world import build_rules, build_world_for
+
+
+def resolve_config(config: Config | dict | str | Path | None, default_scenario: str) -> Config:
+    """A Config from a Config, a mapping like a YAML file's, a YAML path, or None."""
+    if config is None:
+        return from_dict({"scenario": default_scenario})
+    if isinstance(config, Config):
+        return config
+    if isinstance(config, dict):
+        return from_dict(config)
+    if isinstance(config, (str, Path)):
+        return load_config(config)
+    raise ConfigError(f"config = {config!r}: expected a minibots Config, a mapping or a "
+                      f"YAML path")
+
+
+@dataclass
+class StepResult:
+    """What one joint step did, per robot (arrays indexed by robot)."""
+
+    reward: np.ndarray        # float64; meaningful for robots that moved
+    terminated: np.ndarray    # bool: episode over for this robot (goal, failure, fail-limit)
+    truncated: np.ndarray     # bool: step limit reached with train.truncation = bootstrap
+    failure: list[list[str]]  # cause names of each robot's failure (empty if none)
+
+
+class Game:
+    """One episode at a time of a minibots config, with the training kernels' rules."""
+
+    def __init__(self, config: Config):
+        self.config = config
+        self.world = build_world_for(config)
+        self.rules = build_rules(config)
+        self.robots = self.world.cell.shape[0]
+        self.size = self.world.size
+        self.board = make_board(self.robots)
+        self.rng = np.ones(4, np.uint64)
+        self.steps = 0
+        self.done = np.zeros(self.robots, bool)
+        self.trails: list[list[tuple[int, int]]] = []
+
+    def reset(self, np_random: np.random.Generator, starts: Any = None) -> None:
+        """Start an episode from random starts (seeded by np_random) or given starts."""
+        self.rng[:] = np_random.integers(0, 2**64, size=4, dtype=np.uint64, endpoint=False)
+        if not self.rng.any():
+            self.rng[0] = 1
+        if starts is not None:
+            points = self._starts(starts)
+            self.board.x[:] = points[:, 0]
+            self.board.y[:] = points[:, 1]
+        if not start_game(self.world, self.rules, self.rng, self.board, starts is None):
+            raise ConfigError("could not draw start positions satisfying scenario.starts")
+        self.steps = 0
+        self.done[:] = False
+        self.trails = [[(int(x), int(y))] for x, y in zip(self.board.x, self.board.y)]
+
+    def _starts(self, starts: Any) -> np.ndarray:
+        points = np.asarray(starts)
+        if (points.shape != (self.robots, 2) or not np.issubdtype(points.dtype, np.integer)
+                or (points < 0).any() or (points >= self.size).any()):
+            raise ValueError(f"options['starts'] = {starts!r}: expected {self.robots} integer "
+                             f"points [x, y] on the board (0..{self.size - 1})")
+        return points.astype(np.int64)
+
+    def step(self, actions: np.ndarray) -> StepResult:
+        """One joint step; robots already done ignore their action."""
+        if self.done.all():
+            raise RuntimeError("the episode is over: call reset() first")
+        actions = np.asarray(actions, np.int64)
+        if actions.shape != (self.robots,) or (actions < 0).any() or (actions >= N_ACTIONS).any():
+            raise ValueError(f"actions = {actions!r}: expected {self.robots} headings 0..7")
+        moving = ~self.done
+        any_fail = step_game(self.world, self.rules, self.rng, self.board, actions)
+        self.steps += 1
+        b = self.board
+        reward = b.reward.copy()
+        terminated = moving & (b.arrived | any_fail)
+        truncated = np.zeros(self.robots, bool)
+        if self.steps >= self.rules.max_steps:
+            limit = moving & ~terminated
+            if self.rules.truncation_fail:
+                reward[limit] = -self.rules.L
+                terminated |= limit
+            else:
+                truncated = limit
+        failure = [[name for name, flag in CAUSES if b.fail[i] & flag] if moving[i] else []
+                   for i in range(self.robots)]
+        for i in np.flatnonzero(moving):
+            self.trails[i].append((int(b.x[i]), int(b.y[i])))
+        self.done |= terminated | truncated
+        return StepResult(reward, terminated, truncated, failure)
+
+    def observation(self, i: int) -> np.ndarray:
+        """Robot i's tabular state: (x, y) alone, or (x, y, distance class, gradient + 1).
+
+        A robot that failed off the board is shown at the nearest board point.
+        """
+        x, y = self._on_board(i)
+        if self.robots == 1:
+            return np.array([x, y], np.int64)
+        dist = self.world.dist_class[self.board.d2[i]]
+        return np.array([x, y, dist, self.board.g[i] + 1], np.int64)
+
+    def state(self, i: int) -> int:
+        """Flat index of robot i's observation (its row in a Q table)."""
+        x, y = self._on_board(i)
+        return int(state_index(self.world, x, y, self.board.d2[i], self.board.g[i]))
+
+    def positions(self) -> np.ndarray:
+        """(robots, 2) lattice positions in cm."""
+        return np.stack([self.board.x, self.board.y], axis=1)
+
+    def _on_board(self, i: int) -> tuple[int, int]:
+        top = self.size - 1
+        return min(max(int(self.board.x[i]), 0), top), min(max(int(self.board.y[i]), 0), top)
+
+    @property
+    def observation_shape(self) -> list[int]:
+        """Sizes of the MultiDiscrete observation."""
+        return [self.size, self.size] if self.robots == 1 else [self.size, self.size, 3, 3]

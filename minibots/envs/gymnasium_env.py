@@ -1,0 +1,87 @@
+"""Gymnasium env for a one-robot minibots config (the single-robot scenario by default)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from ..config import Config
+from ..errors import ConfigError
+from ..kernels.grid import N_ACTIONS
+from .game import Game, resolve_config
+from .render import frame
+
+
+class MiniBotGymEnv(gym.Env):
+    """One robot on the board: observation (x, y) as MultiDiscrete, 8 headings.
+
+    ``info["state"]`` is the flat state index (the robot's Q-table row). Rewards,
+    termination and the step limit (``truncated``, or a -L termination with
+    train.truncation = fail) are the training rules of ``config``. Seeded through
+    ``self.np_random`` (``reset(seed=...)``).
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 5}
+
+    def __init__(self, config: Config | dict | str | Path | None = None,
+                 render_mode: str | None = None):
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode = {render_mode!r}: expected None, 'human' or "
+                             f"'rgb_array'")
+        self.game = Game(resolve_config(config, "single"))
+        if self.game.robots != 1:
+            raise ConfigError(f"scenario {self.game.config.scenario.name!r} has "
+                              f"{self.game.robots} robots: MiniBotGymEnv takes one-robot "
+                              f"configs (use MiniBotsParallelEnv)")
+        self.render_mode = render_mode
+        self.observation_space = spaces.MultiDiscrete(self.game.observation_shape)
+        self.action_space = spaces.Discrete(N_ACTIONS)
+        self._figure = None
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """New episode; ``options={"start": [x, y]}`` places the robot by hand."""
+        super().reset(seed=seed)
+        start = (options or {}).get("start")
+        self.game.reset(self.np_random, None if start is None else [start])
+        if self.render_mode == "human":
+            self.render()
+        return self.game.observation(0), self._info([])
+
+    def step(self, action):
+        result = self.game.step(np.array([int(action)]))
+        if self.render_mode == "human":
+            self.render()
+        return (self.game.observation(0), float(result.reward[0]), bool(result.terminated[0]),
+                bool(result.truncated[0]), self._info(result.failure[0]))
+
+    def _info(self, failure: list[str]) -> dict:
+        x, y = self.game.positions()[0]
+        return {"state": self.game.state(0), "position": (int(x), int(y)), "failure": failure}
+
+    def render(self):
+        """An RGB frame (rgb_array), or the frame drawn in a matplotlib window (human)."""
+        if self.render_mode is None:
+            return None
+        img = frame(self.game.world.cell, self.game.positions(), self.game.trails,
+                    self.game.board.parked)
+        if self.render_mode == "rgb_array":
+            return img
+        import matplotlib.pyplot as plt
+
+        if self._figure is None:
+            self._figure = plt.figure("minibots")
+            self._image = self._figure.gca().imshow(img)
+            self._figure.gca().set_axis_off()
+        self._image.set_data(img)
+        plt.pause(1 / self.metadata["render_fps"])
+        return None
+
+    def close(self):
+        if self._figure is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(self._figure)
+            self._figure = None
