@@ -137,6 +137,7 @@ def evaluate(
 ) -> None:
     """Test trained tables greedily and write the paper's Table 2 as CSV (and print it)."""
     from . import evaluate as ev
+    from .atomic import write_file
     from .errors import MinibotsError
 
     try:
@@ -153,12 +154,12 @@ def evaluate(
         results = ev.evaluate(run, episodes, seed, record)
         rows = [ev.table_row(r) for r in results]
         text = ev.report(rows, metrics)
-        ev.write_atomic(out, ev.csv_text(rows))
+        write_file(out, ev.csv_text(rows))
         if per_run is not None:
-            ev.write_atomic(per_run, ev.csv_text([p for r in results for p in
-                                                  ev.per_run_rows(r)], ev.PER_RUN_COLUMNS))
+            write_file(per_run, ev.csv_text([p for r in results for p in ev.per_run_rows(r)],
+                                            ev.PER_RUN_COLUMNS))
         if markdown is not None:
-            ev.write_atomic(markdown, ev.report(rows, metrics, markdown=True))
+            write_file(markdown, ev.report(rows, metrics, markdown=True))
         written = [str(p) for p, _ in outputs]
         if record:
             written += [str(ev.write_recording(r)) for r in results]
@@ -247,6 +248,111 @@ def plot_sweep(
     from .plots import plot_sweep as draw
 
     _plot(draw, csv_file, out, x, line, metrics)
+
+
+@app.command()
+def simulate(
+    config: Path = typer.Option(..., "--config", "-c",
+                                help="YAML config file; its robot: section is simulated "
+                                     "(see configs/physics.yaml)."),
+    out: Path = typer.Option(..., "--out", "-o", help="Simulation directory to create."),
+    set_: Optional[list[str]] = typer.Option(None, "--set", help=SET_HELP),
+    pattern: Optional[list[str]] = typer.Option(
+        None, help="Motion pattern(s): fwd, back, cw, ccw, D+, D-, E+, E-, stop, or a "
+                   "sequence such as 'D+>E+' (equal shares of --seconds). Comma-separated "
+                   "or repeated; each pattern is a case of its own. Default fwd."),
+    heading: Optional[list[str]] = typer.Option(
+        None, help="Instead of patterns: commanded world headings chi in degrees, one per "
+                   "decision (robot.control.decision_s), the last one held; steered by "
+                   "the rotate-then-translate logic."),
+    omega: Optional[list[str]] = typer.Option(
+        None, help="Motor speed(s) in rad/s, comma-separated or repeated; every pattern "
+                   "runs at every speed (with --heading: the translation speed). Default "
+                   "robot.control.omega_nom_rad_s."),
+    seconds: Optional[float] = typer.Option(
+        None, help="Simulated time in s (default one decision, or one per --heading)."),
+    robots: int = typer.Option(1, help="Copies of every case, each with its own noise "
+                                       "stream (copy k uses the stream of --seed, k)."),
+    noise: Optional[bool] = typer.Option(
+        None, "--noise/--no-noise", help="Speed noise on (robot.control.noise, the "
+                                          "default) or off."),
+    dt: Optional[float] = typer.Option(None, help="Integration step in s (sets "
+                                                  "robot.solver.dt_s)."),
+    seed: int = typer.Option(0, help="Seed of the noise streams."),
+    sample_hz: float = typer.Option(1000.0, help="Trajectory samples per second in "
+                                                 "trajectory.csv."),
+    csv_robots: Optional[int] = typer.Option(None, help="Copies per case written to "
+                                                        "trajectory.csv (default all)."),
+    settle: float = typer.Option(0.5, help="Speeds and yaw rates are averaged from this "
+                                           "time (s) to the end."),
+    phase_deg: float = typer.Option(0.0, help="Initial phase offset theta_E(0) in degrees "
+                                              "(free phase only)."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace --out if it exists."),
+    threads: int = typer.Option(0, help="Numba threads (0 = all cores)."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+) -> None:
+    """Integrate the robot's dynamics for motion patterns or heading commands and write a
+    simulation directory (trajectory, summary, motion-vs-speed table, figure)."""
+    from .config import load_config
+    from .errors import MinibotsError
+    from .physics.output import motion_table, write_sim
+    from .physics.simulate import build_spec, robot_for
+    from .physics.simulate import simulate as run_simulation
+    from .rundir import check_destination
+
+    overrides = list(set_ or []) + ([f"robot.solver.dt_s={dt!r}"] if dt is not None else [])
+    try:
+        cfg = robot_for(load_config(config, overrides), noise)
+        check_destination(out, overwrite)
+        _set_threads(threads)
+        spec = build_spec(cfg.robot, pattern, omega, heading, seconds, robots, seed,
+                          sample_hz, settle, phase_deg, csv_robots)
+        with _StepBar(quiet) as progress:
+            result = run_simulation(cfg, spec, progress=progress)
+        options = {"config": str(config), "set": overrides, "pattern": pattern,
+                   "heading": heading, "omega": omega, "seconds": seconds, "robots": robots,
+                   "noise": noise, "seed": seed, "sample_hz": sample_hz,
+                   "csv_robots": csv_robots, "settle": settle, "phase_deg": phase_deg}
+        write_sim(out, result, overwrite=overwrite, options=options)
+    except MinibotsError as exc:
+        _fail(str(exc))
+    except KeyboardInterrupt:
+        typer.echo("interrupted; nothing written", err=True)
+        raise typer.Exit(130)
+    typer.echo(motion_table(result))
+    typer.echo(f"{result.substeps / max(result.wall_seconds, 1e-9) / 1e6:.1f} M robot-substeps/s; "
+               f"wrote {out}")
+
+
+class _StepBar:
+    """A rich progress bar over robot-substeps (silent when quiet)."""
+
+    def __init__(self, quiet: bool):
+        self.quiet = quiet
+
+    def __enter__(self):
+        if self.quiet:
+            return None
+        import time
+
+        from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+        self.bar = Progress(TextColumn("simulating"), BarColumn(), TextColumn("{task.fields[rate]}"),
+                            TextColumn("ETA"), TimeRemainingColumn(), transient=False)
+        self.bar.start()
+        self.task = self.bar.add_task("simulate", total=1, rate="")
+        start = time.perf_counter()
+
+        def update(done, total):
+            rate = done / max(time.perf_counter() - start, 1e-9)
+            self.bar.update(self.task, completed=done, total=total,
+                            rate=f"{rate / 1e6:.1f} M robot-substeps/s")
+        return update
+
+    def __exit__(self, *exc):
+        if not self.quiet:
+            self.bar.stop()
+        return False
 
 
 class _ProgressBar:

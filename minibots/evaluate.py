@@ -26,7 +26,6 @@ import csv
 import io
 import math
 import os
-import tempfile
 import zipfile
 import zlib
 from dataclasses import dataclass
@@ -35,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from . import seeding
+from .atomic import write_file
 from .config import Config, load_config
 from .errors import MinibotsError
 
@@ -420,20 +420,6 @@ def check_output(path: Path, option: str) -> None:
         raise MinibotsError(f"cannot write {path}: {ancestor} is not writable")
 
 
-def write_atomic(path: Path, data: str | bytes) -> None:
-    """Write a file through a temporary file beside it and a rename."""
-    path = Path(path)
-    path.resolve().parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.resolve().parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data.encode() if isinstance(data, str) else data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def recording_arrays(ev: Evaluation) -> dict[str, np.ndarray]:
     """The test_episodes.npz arrays: the recording, the board geometry and provenance."""
     from .world import BODY_DIAMETER_CM, build_world_for
@@ -470,7 +456,7 @@ def write_recording(ev: Evaluation) -> Path:
     path = ev.run.path / RECORDING_FILE
     buffer = io.BytesIO()
     np.savez_compressed(buffer, **recording_arrays(ev))
-    write_atomic(path, buffer.getvalue())
+    write_file(path, buffer.getvalue())
     return path
 
 

@@ -16,13 +16,13 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 import warnings
 import zipfile
 from pathlib import Path
 
 import numpy as np
 
+from .atomic import atomic_file
 from .errors import MinibotsError
 from .evaluate import ALGORITHM_LABELS, RECORDING_FILE, RECORDING_VERSION
 
@@ -79,16 +79,8 @@ def save(fig, out: Path) -> Path:
     """Save a figure atomically in the format its extension names."""
     out = Path(out)
     check_image_path(out)
-    out.resolve().parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.stem}.", suffix=out.suffix,
-                               dir=out.resolve().parent)
-    os.close(fd)
-    try:
+    with atomic_file(out, suffix=out.suffix) as tmp:
         fig.savefig(tmp, dpi=DPI, format=out.suffix[1:].lower())
-        os.replace(tmp, out)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return out
 
 

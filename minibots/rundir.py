@@ -17,14 +17,13 @@ import json
 import math
 import os
 import platform
-import shutil
 import subprocess
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from . import __version__, seeding
+from .atomic import atomic_dir
 from .config import dump_yaml
 from .errors import MinibotsError
 from .train import TrainResult
@@ -134,9 +133,7 @@ def write_run(out: Path, result: TrainResult, overwrite: bool = False) -> dict:
     out = Path(out)
     check_destination(out, overwrite)
     doc = summary(result)
-    out.resolve().parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.resolve().parent))
-    try:
+    with atomic_dir(out) as tmp:
         (tmp / "config.yaml").write_text(dump_yaml(result.config))
         q = result.q
         arrays = {"q": q[..., 0, :]} if q.shape[3] == 1 else {"q_a": q[..., 0, :],
@@ -147,12 +144,6 @@ def write_run(out: Path, result: TrainResult, overwrite: bool = False) -> dict:
             writer.writeheader()
             writer.writerows(result.curve)
         (tmp / "summary.json").write_text(json.dumps(doc, indent=2) + "\n")
-        if out.exists():
-            shutil.rmtree(out)
-        tmp.rename(out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return doc
 
 

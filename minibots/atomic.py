@@ -1,0 +1,86 @@
+"""Atomic outputs: a file or directory appears complete under its name, or not at all.
+
+Each is written under a temporary name beside its destination, flushed to disk, given
+the permissions a plain ``open`` would give (the umask) and renamed into place, so a
+killed process leaves either the old output or the new one, never a truncated one.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Iterator
+
+
+def _mode(base: int) -> int:
+    """``base`` permissions minus the process umask."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return base & ~mask
+
+
+def _fsync(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+@contextlib.contextmanager
+def atomic_file(path: Path, suffix: str = "") -> Iterator[Path]:
+    """Yield a temporary path beside ``path`` to write; it replaces ``path`` on success."""
+    path = Path(path)
+    parent = path.resolve().parent
+    parent.mkdir(parents=True, exist_ok=True)
+    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=parent)
+    os.close(fd)
+    tmp = Path(name)
+    try:
+        yield tmp
+        _fsync(tmp)
+        os.chmod(tmp, _mode(0o666))
+        os.replace(tmp, path)
+        _fsync(parent)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def write_file(path: Path, data: str | bytes) -> None:
+    """Write text or bytes to ``path`` atomically."""
+    with atomic_file(path) as tmp:
+        tmp.write_bytes(data.encode() if isinstance(data, str) else data)
+
+
+@contextlib.contextmanager
+def atomic_dir(out: Path) -> Iterator[Path]:
+    """Yield a temporary directory beside ``out`` to fill; it replaces ``out`` on success.
+
+    An existing ``out`` is moved aside first and deleted only after the new one is in place.
+    """
+    out = Path(out)
+    parent = out.resolve().parent
+    parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=parent))
+    try:
+        yield tmp
+        for path in tmp.rglob("*"):
+            if path.is_file():
+                os.chmod(path, _mode(0o666))
+                _fsync(path)
+        os.chmod(tmp, _mode(0o777))
+        old = None
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=parent))
+            out.rename(old / out.name)
+        tmp.rename(out)
+        _fsync(parent)
+        if old is not None:
+            shutil.rmtree(old)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
