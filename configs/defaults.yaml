@@ -42,3 +42,45 @@ eval:  # Greedy tests: the final one per run and the learning-curve points.
   curve_points: 20  # learning-curve points during training (0 = none)
   curve_episodes: 100  # test episodes per run at each curve point
   seed: null  # seed of the test episodes (null: train.seed); always a stream apart from the training streams
+robot:  # Vibration-motor mini-robot: body, legs, eccentrics (physics.md section 3).
+  mass_kg: 0.1  # total mass M (eccentrics included)
+  diameter_m: 0.05  # base diameter b_d (not used by the dynamics)
+  height_m: 0.045  # height H (not used by the dynamics)
+  eccentric_mass_kg: 0.00021  # eccentric mass m per motor
+  eccentricity_m: 0.00177  # eccentricity r
+  axis_height_m: 0.003  # motor-axis height h above the ground
+  load_plane_y_m: 0.022  # |y| = d of the eccentric-load plane (D at +d, E at -d)
+  leg_radius_m: 0.023  # radius rho of the leg circle; legs A, B, C at +60, 180, -60 degrees
+  yaw_inertia_kg_m2: 3.1e-05  # yaw inertia I_z about the CM
+  cm_height_m: 0.004  # CM height z_c (d'Alembert tilt terms of the leg loads only)
+  cm_x_m: 0.0  # CM offset c_x from the base centre
+  cm_y_m: 0.0  # CM offset c_y from the base centre
+  mu_a: 0.4  # Coulomb coefficient of leg A (static = kinetic)
+  mu_b: 0.4  # Coulomb coefficient of leg B
+  mu_c: 0.4  # Coulomb coefficient of leg C
+  gravity_m_s2: 9.81  # gravity g
+  motor:  # DC motor of each eccentric, inductance neglected (section 2.3; constants chosen).
+    resistance_ohm: 10.0  # armature resistance R
+    torque_constant_n_m_per_a: 0.001  # torque constant k_t, equal to the back-emf constant k_e in V s/rad
+    inertia_kg_m2: 4.0e-09  # rotor + eccentric inertia J (m r^2 = 6.6e-10 included)
+    viscous_loss_n_m_s: 1.0e-08  # viscous loss b
+    coulomb_loss_n_m: 1.0e-05  # Coulomb loss c; a rotor at rest stays stuck while |k_t i - m g r sin(theta)| <= c
+    supply_v: 3.0  # H-bridge supply V_max, bidirectional: |V| <= supply_v
+  control:  # PI speed loops, speed noise, phase locking and heading logic (sections 2.8, 4).
+    period_s: 0.001  # PI period T_c; an integer multiple of robot.solver.dt_s
+    kp_v_s_per_rad: 0.004  # PI proportional gain K_P
+    ki_v_per_rad: 0.11  # PI integral gain K_I
+    omega_nom_rad_s: 1050.0  # nominal motor speed of the motion primitives and of translation under heading control
+    omega_rotate_rad_s: 1050.0  # motor speed while the heading logic rotates
+    noise: 0.05  # speed noise half-width: each motor's setpoint is multiplied by 1 + eps, eps ~ U(-noise, +noise) (0 = no noise)
+    noise_hold: control  # control: eps redrawn every control tick (white at 1/period_s); decision: held for each decision_s from the robot's reset
+    phase_lock: true  # phase-locked motors: after each step theta_E = +-theta_D whenever |ref_D| = |ref_E| != 0 (false: free phase)
+    decision_s: 2.0  # decision period T_dec; an integer multiple of period_s
+    heading_lo_deg: 1.5  # heading hysteresis: ROTATE switches to TRANSLATE when |error| < heading_lo_deg
+    heading_hi_deg: 6.0  # heading hysteresis: TRANSLATE switches to ROTATE when |error| > heading_hi_deg
+    reverse_allowed: false  # the heading logic may drive backwards when the reversed heading error is the smaller one
+  solver:  # Time step and the friction solver (sections 2.6-2.7).
+    dt_s: 1.0e-05  # integration step
+    pgs_max_sweeps: 40  # projected Gauss-Seidel sweep cap per step
+    pgs_tolerance: 1.0e-07  # PGS stops when max |dP| < tolerance * max_k mu_k N_k dt
+    stick_test: true  # before PGS, try the exact all-legs-stick solution (the least change of the warm-start impulses that stops the body, kept if every impulse lies in its friction disk); the velocities are the same, it only saves sweeps

@@ -20,6 +20,7 @@ from typing import Any, Literal, get_args, get_origin
 import yaml
 
 from .errors import ConfigError
+from .physics.params import Robot
 
 
 def _doc(text: str, check: str | None = None, **kw):
@@ -134,6 +135,7 @@ class Config:
     train: Train = field(default_factory=Train)
     env: Env = field(default_factory=Env)
     eval: Eval = field(default_factory=Eval)
+    robot: Robot = field(default_factory=Robot)
 
 
 # ---------------------------------------------------------------------------- loading
