@@ -172,6 +172,54 @@ def evaluate(
     typer.echo("wrote " + ", ".join(written))
 
 
+@app.command()
+def sweep(
+    config: Path = typer.Option(..., "--config", "-c", help="Sweep file (see experiments/): "
+                                "base config, grid / cells, set, profiles."),
+    out: Path = typer.Option(..., "--out", "-o", help="Sweep directory; rerunning the same "
+                             "command resumes it, skipping complete cells."),
+    profile: Optional[str] = typer.Option(None, help="Budget profile of the sweep file "
+                                          "(e.g. quick or paper; default quick)."),
+    workers: int = typer.Option(0, help="Local worker processes, one cell and one numba "
+                                "thread each (0 = one per core)."),
+    scheduler: Optional[str] = typer.Option(None, help="Run the cells on a Dask cluster "
+                                            "instead, e.g. tcp://HOST:8786 (pip install "
+                                            "'minibots[dist]')."),
+    dry_run: bool = typer.Option(False, "--dry-run", help="List the cells and stop."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+) -> None:
+    """Train and test every cell of a parameter grid; write DIR/sweep.csv (one row per cell)."""
+    import os
+
+    from .errors import MinibotsError
+    from .sweep import describe, load_sweep, run_sweep
+
+    try:
+        if workers < 0:
+            raise MinibotsError(f"--workers = {workers}: expected 0 (one per core) or more")
+        spec = load_sweep(config, profile)
+        if dry_run:
+            typer.echo(describe(spec))
+            return
+        with _Bar("cells", quiet) as progress:
+            report = run_sweep(spec, out, workers or os.cpu_count() or 1, scheduler,
+                               progress=None if progress is None else
+                               lambda cell, done, total: progress(done, total, cell))
+    except MinibotsError as exc:
+        _fail(str(exc))
+    except KeyboardInterrupt:
+        typer.echo(f"interrupted; complete cells are kept in {out}: rerun the same command "
+                   f"to resume", err=True)
+        raise typer.Exit(130)
+    typer.echo(f"{len(report.done)} cells computed, {len(report.skipped)} already complete, "
+               f"{len(report.failed)} failed; wrote {out / 'sweep.csv'}")
+    for cell, error in report.failed.items():
+        typer.echo(f"failed: {error if error.startswith('cell ') else f'cell {cell}: {error}'}",
+                   err=True)
+    if report.failed:
+        raise typer.Exit(1)
+
+
 plot_app = typer.Typer(
     help="The paper's figures from run directories and CSVs (PNG, or PDF/SVG by the "
          "extension of --out). Plots only read files; they never train or test.",
@@ -307,8 +355,8 @@ def simulate(
         _set_threads(threads)
         spec = build_spec(cfg.robot, pattern, omega, heading, seconds, robots, seed,
                           sample_hz, settle, phase_deg, csv_robots)
-        with _StepBar(quiet) as progress:
-            result = run_simulation(cfg, spec, progress=progress)
+        with _Bar("integration steps", quiet) as bar:
+            result = run_simulation(cfg, spec, progress=None if bar is None else _rate(bar))
         options = {"config": str(config), "set": overrides, "pattern": pattern,
                    "heading": heading, "omega": omega, "seconds": seconds, "robots": robots,
                    "noise": noise, "seed": seed, "sample_hz": sample_hz,
@@ -320,33 +368,42 @@ def simulate(
         typer.echo("interrupted; nothing written", err=True)
         raise typer.Exit(130)
     typer.echo(motion_table(result))
-    typer.echo(f"{result.substeps / max(result.wall_seconds, 1e-9) / 1e6:.1f} M robot-substeps/s; "
-               f"wrote {out}")
+    rate = result.substeps / max(result.wall_seconds, 1e-9)
+    typer.echo(f"{rate / 1e6:.1f} M robot-substeps/s; wrote {out}")
 
 
-class _StepBar:
-    """A rich progress bar over robot-substeps (silent when quiet)."""
+def _rate(bar):
+    """A simulate progress callback (steps done, total, robots) feeding a _Bar."""
+    import time
 
-    def __init__(self, quiet: bool):
-        self.quiet = quiet
+    start = time.perf_counter()
+
+    def update(done, total, robots):
+        rate = done * robots / max(time.perf_counter() - start, 1e-9)
+        bar(done, total, f"{rate / 1e6:.1f} M robot-substeps/s")
+    return update
+
+
+class _Bar:
+    """A rich progress bar; yields update(done, total, note) (None when quiet)."""
+
+    def __init__(self, label: str, quiet: bool):
+        self.label, self.quiet = label, quiet
 
     def __enter__(self):
         if self.quiet:
             return None
-        import time
+        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                                   TimeElapsedColumn, TimeRemainingColumn)
 
-        from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
-
-        self.bar = Progress(TextColumn("simulating"), BarColumn(), TextColumn("{task.fields[rate]}"),
-                            TextColumn("ETA"), TimeRemainingColumn(), transient=False)
+        self.bar = Progress(TextColumn(self.label), BarColumn(), MofNCompleteColumn(),
+                            TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+                            TextColumn("{task.fields[note]}"), transient=False)
         self.bar.start()
-        self.task = self.bar.add_task("simulate", total=1, rate="")
-        start = time.perf_counter()
+        self.task = self.bar.add_task(self.label, total=None, note="")
 
-        def update(done, total):
-            rate = done / max(time.perf_counter() - start, 1e-9)
-            self.bar.update(self.task, completed=done, total=total,
-                            rate=f"{rate / 1e6:.1f} M robot-substeps/s")
+        def update(done, total, note=""):
+            self.bar.update(self.task, completed=done, total=total, note=note)
         return update
 
     def __exit__(self, *exc):

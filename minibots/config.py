@@ -186,10 +186,15 @@ def parse_override(text: str) -> tuple[str, Any]:
 
 
 def apply_overrides(data: dict, overrides: list[str]) -> dict:
-    """Set dotted keys in a nested mapping (a built-in scenario name is expanded first)."""
+    """Apply ``--set KEY=VALUE`` texts to a nested mapping (see set_keys)."""
+    return set_keys(data, [parse_override(text) for text in overrides])
+
+
+def set_keys(data: dict, pairs, where: str = "--set") -> dict:
+    """Set dotted keys in a copy of a nested mapping (a built-in scenario name is expanded
+    first); ``where`` names the source of the pairs in errors."""
     data = dict(data)
-    for text in overrides:
-        key, value = parse_override(text)
+    for key, value in pairs:
         parts = key.split(".")
         if parts[0] == "scenario" and len(parts) > 1 and not isinstance(data.get("scenario"),
                                                                          dict):
@@ -201,7 +206,7 @@ def apply_overrides(data: dict, overrides: list[str]) -> dict:
             if child is None:
                 child = node[part] = {}
             elif not isinstance(child, dict):
-                raise ConfigError(f"--set {key}: {'.'.join(parts[:depth + 1])} is "
+                raise ConfigError(f"{where} {key}: {'.'.join(parts[:depth + 1])} is "
                                   f"{child!r}, not a mapping")
             else:
                 child = node[part] = dict(child)

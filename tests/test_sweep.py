@@ -1,0 +1,217 @@
+"""minibots sweep: cells, profiles, resume after a kill, failing cells, and a real Dask
+cluster on loopback giving the same sweep.csv as local processes."""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from conftest import minibots_exe, run_cli
+from minibots.errors import MinibotsError
+from minibots.sweep import cell_id, load_sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = {"train.runs": 2, "train.episodes": 300, "train.epsilon.every": 1,
+        "eval.episodes": 20, "eval.curve_points": 2}
+
+
+def write_sweep(path: Path, **data) -> Path:
+    data.setdefault("base", str(ROOT / "configs" / "scenario_a.yaml"))
+    data.setdefault("set", TINY)
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def rows(out: Path) -> list[dict]:
+    with open(out / "sweep.csv") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_cells_are_the_product_of_cells_and_grid(tmp_path):
+    sweep = load_sweep(write_sweep(tmp_path / "s.yaml", cells=[{"algorithm": "double"},
+                                                                {"algorithm": "single"}],
+                                   grid={"reward.k": [0.5, 1], "reward.c": [2]}))
+    assert [c.id for c in sweep.cells] == [
+        "algorithm=double,reward.k=0.5,reward.c=2", "algorithm=double,reward.k=1,reward.c=2",
+        "algorithm=single,reward.k=0.5,reward.c=2", "algorithm=single,reward.k=1,reward.c=2"]
+    assert sweep.swept == ["algorithm", "reward.k", "reward.c"]
+    last = sweep.cells[-1].config
+    assert (last.algorithm, last.reward.k, last.reward.c, last.train.runs) == ("single", 1, 2, 2)
+
+
+def test_profiles_and_their_when_rules(tmp_path):
+    path = write_sweep(tmp_path / "s.yaml", set={}, cells=[{"algorithm": "double"},
+                                                           {"algorithm": "single"}],
+                       grid={"scenario": ["a", "f"]},
+                       profiles={"quick": {"set": {"train.episodes": 2000}},
+                                 "paper": {"set": {"train.episodes": 25_000_000,
+                                                   "train.epsilon.every": 2500},
+                                           "when": [{"match": {"algorithm": "single"},
+                                                     "set": {"train.episodes": 5_000_000,
+                                                             "train.epsilon.every": 500}}]}})
+    quick = load_sweep(path)
+    assert quick.profile == "quick"
+    assert {c.config.train.episodes for c in quick.cells} == {2000}
+    paper = load_sweep(path, "paper")
+    budgets = {c.id: (c.config.train.episodes, c.config.train.epsilon.every) for c in paper.cells}
+    assert budgets == {"algorithm=double,scenario=a": (25_000_000, 2500),
+                       "algorithm=double,scenario=f": (25_000_000, 2500),
+                       "algorithm=single,scenario=a": (5_000_000, 500),
+                       "algorithm=single,scenario=f": (5_000_000, 500)}
+    with pytest.raises(MinibotsError, match="--profile huge"):
+        load_sweep(path, "huge")
+
+
+@pytest.mark.parametrize("data, message", [
+    ({"grid": {"reward.k": [1]}, "bogus": 1}, "unknown key 'bogus'"),
+    ({"grid": {"reward.k": 1}}, "grid.reward.k = 1: expected a non-empty list"),
+    ({"base": "missing.yaml", "grid": {"reward.k": [1]}}, "cannot read config file"),
+    ({}, "defines no cells"),
+])
+def test_bad_sweep_files_exit_2(tmp_path, data, message):
+    path = write_sweep(tmp_path / "s.yaml", **data)
+    result = run_cli(*["sweep", "--config", str(path), "--out", str(tmp_path / "out")])
+    assert result.returncode == 2
+    assert message in result.stderr and "Traceback" not in result.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_local_sweep_resume_and_rows_equal_evaluate(tmp_path):
+    path = write_sweep(tmp_path / "s.yaml", grid={"reward.k": [0.5, 1], "reward.c": [2]})
+    out = tmp_path / "out"
+    first = run_cli(*["sweep", "--config", str(path), "--out", str(out), "--workers", "2",
+                     "--quiet"])
+    assert first.returncode == 0, first.stderr
+    assert "2 cells computed, 0 already complete, 0 failed" in first.stdout
+    table = rows(out)
+    assert [r["cell"] for r in table] == ["reward.k=0.5,reward.c=2", "reward.k=1,reward.c=2"]
+    assert [(r["reward.k"], r["k"], r["c"]) for r in table] == [("0.5", "0.5", "2.0"),
+                                                                 ("1", "1.0", "2.0")]
+    # The row is what `minibots evaluate` says about the cell's run directory.
+    cell = out / "cells" / table[0]["cell"] / "run"
+    evaluated = run_cli(*["evaluate", "--run", str(cell), "--episodes", "20", "--record", "0",
+                         "--out", str(tmp_path / "t2.csv")])
+    assert evaluated.returncode == 0, evaluated.stderr
+    with open(tmp_path / "t2.csv") as fh:
+        again = next(csv.DictReader(fh))
+    for key in ("success_rate_mean", "no_failure_rate_mean", "zone_rate_mean", "runs"):
+        assert again[key] == table[0][key]
+    before = (out / "sweep.csv").read_text()
+    second = run_cli(*["sweep", "--config", str(path), "--out", str(out), "--quiet"])
+    assert "0 cells computed, 2 already complete" in second.stdout
+    assert (out / "sweep.csv").read_text() == before
+
+
+def test_a_failing_cell_is_reported_and_the_others_finish(tmp_path):
+    path = write_sweep(tmp_path / "s.yaml", grid={"reward.k": [1, "lots"]})
+    out = tmp_path / "out"
+    result = run_cli(*["sweep", "--config", str(path), "--out", str(out), "--quiet"])
+    assert result.returncode == 1
+    assert "1 cells computed, 0 already complete, 1 failed" in result.stdout
+    assert "failed: cell reward.k=lots: reward.k = 'lots'" in result.stderr
+    assert [r["cell"] for r in rows(out)] == ["reward.k=1"]
+    assert "reward.k = 'lots'" in (out / "cells" / "reward.k=lots" / "error.txt").read_text()
+
+
+def test_changed_sweep_refuses_the_old_directory(tmp_path):
+    path = write_sweep(tmp_path / "s.yaml", grid={"reward.k": [1]})
+    out = tmp_path / "out"
+    assert run_cli(*["sweep", "--config", str(path), "--out", str(out), "--quiet"]).returncode == 0
+    write_sweep(path, grid={"reward.k": [1]}, set={**TINY, "train.episodes": 400})
+    result = run_cli(*["sweep", "--config", str(path), "--out", str(out), "--quiet"])
+    assert result.returncode == 2 and "pass a new --out" in result.stderr
+
+
+def test_killed_sweep_restarted_has_every_cell_once(tmp_path):
+    """kill -9 the sweep (and its workers) while cells run; the same command finishes it."""
+    grid = {"reward.c": [0.25, 0.5, 1, 2, 3, 5]}
+    slow = {**TINY, "train.episodes": 4000}
+    path = write_sweep(tmp_path / "s.yaml", grid=grid, set=slow)
+    out = tmp_path / "out"
+    cmd = [minibots_exe(), "sweep", "--config", str(path), "--out", str(out), "--workers", "1",
+                      "--quiet"]
+    proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list(out.glob("cells/*/row.json"))) < 2:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)     # the sweep and its worker process
+    proc.wait()
+    done_before = len(list(out.glob("cells/*/row.json")))
+    assert 2 <= done_before < len(grid["reward.c"])
+    finish = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert finish.returncode == 0, finish.stderr
+    assert "already complete" in finish.stdout
+    table = rows(out)
+    assert sorted(r["cell"] for r in table) == sorted(cell_id({"reward.c": c})
+                                                      for c in grid["reward.c"])
+    assert not [p for p in out.rglob(".*")]   # no temporary leftovers
+    reference = tmp_path / "reference"
+    run_cli(*["sweep", "--config", str(path), "--out", str(reference), "--quiet"])
+    assert (out / "sweep.csv").read_text() == (reference / "sweep.csv").read_text().replace(
+        str(reference), str(out))
+
+
+@pytest.fixture
+def dask_cluster(tmp_path):
+    """A real Dask scheduler and two single-threaded worker processes on loopback."""
+    pytest.importorskip("distributed")
+    bin_dir = Path(sys.executable).parent
+    scheduler_file = tmp_path / "scheduler.json"
+    env = {**os.environ, "NUMBA_NUM_THREADS": "1"}
+    procs = [subprocess.Popen([str(bin_dir / "dask"), "scheduler", "--host", "127.0.0.1",
+                               "--port", "0", "--no-dashboard", "--scheduler-file",
+                               str(scheduler_file)], env=env, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL, start_new_session=True)]
+    try:
+        deadline = time.time() + 60
+        while not scheduler_file.exists() and time.time() < deadline:
+            time.sleep(0.1)
+        address = json.loads(scheduler_file.read_text())["address"]
+        procs.append(subprocess.Popen([str(bin_dir / "dask"), "worker", address, "--nworkers",
+                                       "2", "--nthreads", "1", "--no-dashboard", "--host",
+                                       "127.0.0.1"], env=env, cwd=tmp_path,
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                      start_new_session=True))
+        from distributed import Client
+
+        with Client(address, timeout=60) as client:
+            client.wait_for_workers(2, timeout=60)
+        yield address
+    finally:
+        for proc in reversed(procs):
+            os.killpg(proc.pid, signal.SIGTERM)
+        for proc in procs:
+            try:
+                proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+
+
+def test_dask_cluster_gives_the_local_sweep_csv(tmp_path, dask_cluster):
+    path = write_sweep(tmp_path / "s.yaml", cells=[{"algorithm": "double"},
+                                                    {"algorithm": "single"}],
+                       grid={"reward.k": [0.5, 5]})
+    local, remote = tmp_path / "local", tmp_path / "remote"
+    assert run_cli(*["sweep", "--config", str(path), "--out", str(local), "--quiet"]).returncode == 0
+    result = run_cli(*["sweep", "--config", str(path), "--out", str(remote), "--scheduler",
+                      dask_cluster, "--quiet"])
+    assert result.returncode == 0, result.stderr
+    assert "4 cells computed" in result.stdout
+    assert (local / "sweep.csv").read_text() == (remote / "sweep.csv").read_text()
+    assert len(rows(remote)) == 4
+
+
+def test_unreachable_scheduler_is_a_clear_error(tmp_path):
+    pytest.importorskip("distributed")
+    path = write_sweep(tmp_path / "s.yaml", grid={"reward.k": [1]})
+    result = run_cli(*["sweep", "--config", str(path), "--out", str(tmp_path / "out"),
+                      "--scheduler", "tcp://127.0.0.1:9", "--quiet"])
+    assert result.returncode == 2 and "cannot connect" in result.stderr
