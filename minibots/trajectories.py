@@ -5,10 +5,10 @@
 the same generator states give the same episodes) and keeps what the statistics throw
 away: every position of the first ``record`` episodes of each run, and for every
 successful episode each robot's distance to its nearest robot along its path, binned
-into NEIGHBOUR_BINS equal parts of the path. It is built from the kernels' own rule
-functions (start draws, greedy action, joint step); only the bookkeeping is new. The
-agreement with ``evaluate_runs`` is tested, and ``minibots.evaluate`` checks it on every
-evaluation.
+into NEIGHBOUR_BINS equal parts of the path. The game is ``minibots.kernels.game``'s
+(``start_game``, ``step_game``: training's rules, one call per joint step) driven by the
+kernels' ``greedy_action``; only the bookkeeping is new. The agreement with
+``evaluate_runs`` is tested, and ``minibots.evaluate`` checks it on every evaluation.
 
 Layers as in the kernels: ``_record_run`` is one run (serial), ``_record_runs`` prange's
 over runs, ``record_runs`` is the Python driver that allocates the outputs.
@@ -22,11 +22,10 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .kernels.grid import STEP_LIMIT, SQRT2, Rules, World, draw_starts, encode_state, \
-    joint_step, pair_distances
-from .kernels.learning import STAT_COLUMNS, greedy_action, make_buffers
+from .kernels.game import Board, start_game, step_game
+from .kernels.grid import STEP_LIMIT, SQRT2, Rules, World, encode_state
+from .kernels.learning import STAT_COLUMNS, greedy_action
 from .kernels.options import JIT, PARALLEL_JIT
-from .kernels.rng import below
 
 NEIGHBOUR_BINS = 10
 _STAT = {name: i for i, name in enumerate(STAT_COLUMNS)}
@@ -92,15 +91,29 @@ def _bin_neighbours(px, py, moves, n, nn_sum, nn_count):
 
 
 @njit(**JIT)
+def _new_board(n):
+    """A Board (kernels.game) of n robots, allocated by the run's own thread."""
+    i = np.zeros((10, n), np.int64)
+    f = np.zeros((2, n), np.float64)
+    b = np.zeros((2, n), np.bool_)
+    return Board(i[0], i[1], i[2], i[3], b[0], np.arange(n), i[4], i[5], i[6], i[7], i[8],
+                 b[1], f[0], f[1])
+
+
+@njit(**JIT)
 def _record_run(q, rng, world, rules, episodes, xs, ys, rewards, steps, flags_out,
                 robot_flags, arrival, nn_sum, nn_count, out):
-    """One run's greedy test episodes, as evaluate_run plays them, recorded."""
+    """One run's greedy test episodes, as evaluate_run plays them, recorded.
+
+    The game itself is kernels.game's (start_game, step_game): the state a robot acts on
+    is encoded from the board, which for every robot still moving is run_episode's cached
+    state (both are encode_state of the post-step x, y, d2, g).
+    """
     n = q.shape[0]
-    buf = make_buffers(n)
-    x, y, nx, ny = buf.x, buf.y, buf.new_x, buf.new_y
-    d2, d2n, g, gn = buf.d2, buf.d2_new, buf.g, buf.g_new
-    state, action, order, fail = buf.state, buf.action, buf.order, buf.fail
-    step_len, reward, parked, arrived = buf.step_len, buf.reward, buf.parked, buf.arrived
+    board = _new_board(n)
+    x, y, parked = board.x, board.y, board.parked
+    action = np.zeros(n, np.int64)
+    moving = np.zeros(n, np.bool_)
     px = np.zeros((rules.max_steps + 1, n), np.int64)
     py = np.zeros((rules.max_steps + 1, n), np.int64)
     moves = np.zeros(n, np.int64)
@@ -111,62 +124,44 @@ def _record_run(q, rng, world, rules, episodes, xs, ys, rewards, steps, flags_ou
     record = xs.shape[0]
     out[:] = 0.0
     for e in range(episodes):
-        if not draw_starts(world, rng, x, y):
+        if not start_game(world, rules, rng, board, True):
             out[_START_FAILED] = 1.0
             return
         for i in range(n):
-            parked[i] = False
-            g[i] = 0
             moves[i] = 0
             diagonal[i] = 0
             robot_fail[i] = 0
             arrive_at[i] = -1
-            order[i] = i
             px[0, i] = x[i]
             py[0, i] = y[i]
-        pair_distances(world, rules, x, y, parked, d2, fail, False)
-        for i in range(n):
-            state[i] = encode_state(world, x[i], y[i], d2[i], 0)
         flags = 0
         success = False
         n_parked = 0
         length = 0
         for t in range(rules.max_steps):
             for i in range(n):
-                if not parked[i]:
-                    action[i] = greedy_action(q, i, state[i], rng)
-            if rules.sequential:
-                for i in range(n - 1, 0, -1):
-                    j = below(rng, i + 1)
-                    order[i], order[j] = order[j], order[i]
-            any_fail = joint_step(world, rules, x, y, parked, d2, g, action, order,
-                                  nx, ny, fail, arrived, d2n, gn, step_len, reward)
+                moving[i] = not parked[i]
+                if moving[i]:
+                    s = encode_state(world, x[i], y[i], board.d2[i], board.g[i])
+                    action[i] = greedy_action(q, i, s, rng)
+            any_fail = step_game(world, rules, rng, board, action)
             last = t == rules.max_steps - 1
             for i in range(n):
-                step_reward[t, i] = 0.0
-                if parked[i]:
-                    continue
-                moves[i] += 1
-                if step_len[i] > 1.0:
-                    diagonal[i] += 1
-                terminal = any_fail or arrived[i]
-                rew = reward[i]
-                if last and not terminal and rules.truncation_fail:
-                    rew = -rules.L
-                step_reward[t, i] = rew
-                if not (any_fail or arrived[i]):
-                    state[i] = encode_state(world, nx[i], ny[i], d2n[i], gn[i])
-                g[i] = gn[i]
-            for i in range(n):
-                x[i] = nx[i]
-                y[i] = ny[i]
-                d2[i] = d2n[i]
                 px[t + 1, i] = x[i]
                 py[t + 1, i] = y[i]
-                flags |= fail[i]
-                robot_fail[i] |= fail[i]
-                if arrived[i]:
-                    parked[i] = True
+                flags |= board.fail[i]
+                robot_fail[i] |= board.fail[i]
+                step_reward[t, i] = 0.0
+                if not moving[i]:
+                    continue
+                moves[i] += 1
+                if board.step_len[i] > 1.0:
+                    diagonal[i] += 1
+                rew = board.reward[i]
+                if last and not (any_fail or board.arrived[i]) and rules.truncation_fail:
+                    rew = -rules.L
+                step_reward[t, i] = rew
+                if board.arrived[i]:
                     arrive_at[i] = t + 1
                     n_parked += 1
             length = t + 1
