@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help install demo test test-all bench defaults clean
+.PHONY: help install demo test test-all bench reproduce defaults clean
 
 help:  ## Show this help
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*## "}; {printf "  make %-10s %s\n", $$1, $$2}'
@@ -32,6 +32,9 @@ test-all: $(STAMP)  ## Run every test, the slow reproduction checks included
 
 bench: $(STAMP)  ## Training throughput: scenario f, double Q, 20 runs x 2,000,000 episodes
 	$(BIN)/minibots bench
+
+reproduce: $(STAMP)  ## Regenerate experiments/results (quick profiles; PROFILE=paper for the paper's budgets)
+	bash experiments/reproduce.sh
 
 defaults: $(STAMP)  ## Regenerate configs/defaults.yaml from the typed config
 	$(BIN)/minibots config --defaults > configs/defaults.yaml

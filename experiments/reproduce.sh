@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# Regenerate every quick-profile result in experiments/results/ (make reproduce).
+# Sweeps go to runs/experiments/ (not committed) and resume if interrupted; PROFILE=paper
+# runs the paper's budgets instead (hours; results then go to runs/experiments-paper/).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+MB=${MINIBOTS:-.venv/bin/minibots}
+PROFILE=${PROFILE:-quick}
+RUNS=runs/experiments$([ "$PROFILE" = quick ] || echo "-$PROFILE")
+OUT=$([ "$PROFILE" = quick ] && echo experiments/results || echo "$RUNS/results")
+mkdir -p "$OUT"
+cell() { echo "$RUNS/$1/cells/$2/run"; }
+
+for sweep in table2 fig7_kc fig5_single readings; do
+  echo "== $sweep ($PROFILE)"
+  start=$SECONDS
+  "$MB" sweep --config "experiments/$sweep.yaml" --out "$RUNS/$sweep" --profile "$PROFILE" \
+    --quiet
+  echo "   $sweep: $((SECONDS - start)) s"
+done
+
+# Table 2 (both readings of success and path) and the failure breakdown.
+t2=()
+for s in a b c d e f; do
+  for a in double single; do t2+=(--run "$(cell table2 "algorithm=$a,scenario=$s")"); done
+done
+"$MB" evaluate "${t2[@]}" --out "$OUT/table2.csv" --markdown "$OUT/table2_strict.md" \
+  --record 10 > /dev/null
+"$MB" evaluate "${t2[@]}" --out "$OUT/table2.csv" --markdown "$OUT/table2_paper.md" \
+  --metrics paper --record 10 > /dev/null
+# Figs 8/9 (learning curves), 6/10 (trajectories), 11 (nearest-neighbour distance).
+for s in c f; do
+  "$MB" plot curves "$(cell table2 "algorithm=double,scenario=$s")" \
+    "$(cell table2 "algorithm=single,scenario=$s")" --out "$OUT/curves_$s.png"
+  "$MB" plot trajectories "$(cell table2 "algorithm=double,scenario=$s")" --episodes 3 \
+    --out "$OUT/trajectories_$s.png"
+done
+"$MB" plot neighbours "$(cell table2 algorithm=double,scenario=c)" \
+  "$(cell table2 algorithm=double,scenario=f)" --out "$OUT/neighbours_c_f.png"
+# Fig 7 (k, c study).
+cp "$RUNS/fig7_kc/sweep.csv" "$OUT/fig7_kc.csv"
+"$MB" plot sweep "$OUT/fig7_kc.csv" --out "$OUT/fig7_kc.png"
+# Fig 5 (single robot).
+"$MB" evaluate --run "$(cell fig5_single algorithm=double)" --run "$(cell fig5_single algorithm=single)" \
+  --out "$OUT/fig5_single.csv" --markdown "$OUT/fig5_single.md" --record 10 > /dev/null
+"$MB" plot curves "$(cell fig5_single algorithm=double)" "$(cell fig5_single algorithm=single)" \
+  --out "$OUT/fig5_single.png"
+"$MB" plot trajectories "$(cell fig5_single algorithm=double)" --episodes 5 \
+  --out "$OUT/fig5_trajectories.png"
+# The readings study.
+cp "$RUNS/readings/sweep.csv" "$OUT/readings.csv"
+"${PYTHON:-.venv/bin/python}" experiments/readings_table.py "$OUT/readings.csv" > "$OUT/readings.md"
+echo "wrote $OUT"
