@@ -91,18 +91,26 @@ def motor_step(v, w, sin_th, ke, kt, inv_res, bm, cm, inv_jm, mgr, dt, inv_dt):
 C2, C4, C6, C8 = 1.0 / 2.0, 1.0 / 24.0, 1.0 / 720.0, 1.0 / 40320.0
 S3, S5, S7, S9 = 1.0 / 6.0, 1.0 / 120.0, 1.0 / 5040.0, 1.0 / 362880.0
 SMALL_ANGLE2 = 0.05 * 0.05   # |delta| < 0.05 rad: the series is exact to rounding
+TINY_ANGLE2 = 1e-3 * 1e-3    # |delta| < 1e-3 rad (a yaw step): two terms are enough
+
+
+@physics_jit(**INLINE_JIT)
+def cos_sin(delta):
+    """(cos, sin) of a small angle (the series are exact to rounding: the first term left
+    out is below 1e-19 relative)."""
+    d2 = delta * delta
+    if d2 < TINY_ANGLE2:
+        return 1.0 - d2 * (C2 - d2 * C4), delta * (1.0 - d2 * (S3 - d2 * S5))
+    if d2 < SMALL_ANGLE2:
+        return (1.0 - d2 * (C2 - d2 * (C4 - d2 * (C6 - d2 * C8))),
+                delta * (1.0 - d2 * (S3 - d2 * (S5 - d2 * (S7 - d2 * S9)))))
+    return math.cos(delta), math.sin(delta)
 
 
 @physics_jit(**INLINE_JIT)
 def rotate(c, s, delta):
     """(cos, sin) of an angle advanced by delta, from its (cos, sin)."""
-    d2 = delta * delta
-    if d2 < SMALL_ANGLE2:
-        cos_d = 1.0 - d2 * (C2 - d2 * (C4 - d2 * (C6 - d2 * C8)))
-        sin_d = delta * (1.0 - d2 * (S3 - d2 * (S5 - d2 * (S7 - d2 * S9))))
-    else:
-        cos_d = math.cos(delta)
-        sin_d = math.sin(delta)
+    cos_d, sin_d = cos_sin(delta)
     return c * cos_d - s * sin_d, s * cos_d + c * sin_d
 
 
@@ -127,33 +135,32 @@ def lock_sign_of(lock, ref_d, ref_e):
 
 
 @physics_jit(**INLINE_JIT)
-def stick_impulses(vx, vy, om, pax, pay, pbx, pby, pcx, pcy, rax, ray, rbx, rby, rcx, rcy,
-                   lim_a, lim_b, lim_c, mp, iz):
+def stick_impulses(vx, vy, om, rax, ray, rbx, rby, rcx, rcy, lim_a, lim_b, lim_c, mp, iz):
     """Impulses that stop the body, if all three fit in their friction disks.
 
-    The change dP of the warm start with sum_k P_k = -M_p V and sum_k rho_k x P_k =
-    -I_z Omega that is least in sum_k |dP_k|^2 / lim_k: dP_k = lim_k A_k^T lambda with
-    (sum_k lim_k A_k A_k^T) lambda = the residual, a 3 x 3 system solved in closed form.
+    Of the impulses with sum_k P_k = -M_p V and sum_k rho_k x P_k = -I_z Omega, the one
+    least in sum_k |P_k|^2 / lim_k, which shares the load in proportion to each leg's
+    friction limit: P_k = lim_k A_k^T lambda with (sum_k lim_k A_k A_k^T) lambda =
+    (-M_p V, -I_z Omega), a 3 x 3 system solved in closed form.
     Returns (fits, P_A, P_B, P_C).
     """
-    res_x = -mp * vx - (pax + pbx + pcx)
-    res_y = -mp * vy - (pay + pby + pcy)
-    res_t = -iz * om - ((rax * pay - ray * pax) + (rbx * pby - rby * pbx)
-                        + (rcx * pcy - rcy * pcx))
-    w_sum = lim_a + lim_b + lim_c
+    res_x = -mp * vx
+    res_y = -mp * vy
+    res_t = -iz * om
+    inv_sum = 1.0 / (lim_a + lim_b + lim_c)
     sx = lim_a * rax + lim_b * rbx + lim_c * rcx
     sy = lim_a * ray + lim_b * rby + lim_c * rcy
     s2 = (lim_a * (rax * rax + ray * ray) + lim_b * (rbx * rbx + rby * rby)
           + lim_c * (rcx * rcx + rcy * rcy))
-    lam_t = (res_t + (sy * res_x - sx * res_y) / w_sum) / (s2 - (sx * sx + sy * sy) / w_sum)
-    lam_x = (res_x + sy * lam_t) / w_sum
-    lam_y = (res_y - sx * lam_t) / w_sum
-    qax = pax + lim_a * (lam_x - ray * lam_t)
-    qay = pay + lim_a * (lam_y + rax * lam_t)
-    qbx = pbx + lim_b * (lam_x - rby * lam_t)
-    qby = pby + lim_b * (lam_y + rbx * lam_t)
-    qcx = pcx + lim_c * (lam_x - rcy * lam_t)
-    qcy = pcy + lim_c * (lam_y + rcx * lam_t)
+    lam_t = (res_t + (sy * res_x - sx * res_y) * inv_sum) / (s2 - (sx * sx + sy * sy) * inv_sum)
+    lam_x = (res_x + sy * lam_t) * inv_sum
+    lam_y = (res_y - sx * lam_t) * inv_sum
+    qax = lim_a * (lam_x - ray * lam_t)
+    qay = lim_a * (lam_y + rax * lam_t)
+    qbx = lim_b * (lam_x - rby * lam_t)
+    qby = lim_b * (lam_y + rbx * lam_t)
+    qcx = lim_c * (lam_x - rcy * lam_t)
+    qcy = lim_c * (lam_y + rcx * lam_t)
     fits = (qax * qax + qay * qay <= lim_a * lim_a and qbx * qbx + qby * qby <= lim_b * lim_b
             and qcx * qcx + qcy * qcy <= lim_c * lim_c)
     return fits, qax, qay, qbx, qby, qcx, qcy
@@ -198,6 +205,21 @@ def contact(vx, vy, om, px, py, rx, ry, lim, inv_w, inv_mp, inv_iz):
 
 
 @physics_jit(**INLINE_JIT)
+def jacobi_check(vx, vy, om, pax, pay, pbx, pby, pcx, pcy, rax, ray, rbx, rby, rcx, rcy,
+                 lim_a, lim_b, lim_c, inv_wa, inv_wb, inv_wc, bound2):
+    """The PGS updates of all three legs from the same twist: (all |dP_k|^2 < bound2,
+    the new impulses P_k + dP_k, the changes dP_k)."""
+    qax, qay = clip_disk(pax - (vx - om * ray) * inv_wa, pay - (vy + om * rax) * inv_wa, lim_a)
+    qbx, qby = clip_disk(pbx - (vx - om * rby) * inv_wb, pby - (vy + om * rbx) * inv_wb, lim_b)
+    qcx, qcy = clip_disk(pcx - (vx - om * rcy) * inv_wc, pcy - (vy + om * rcx) * inv_wc, lim_c)
+    dax, day = qax - pax, qay - pay
+    dbx, dby = qbx - pbx, qby - pby
+    dcx, dcy = qcx - pcx, qcy - pcy
+    small = max(dax * dax + day * day, dbx * dbx + dby * dby, dcx * dcx + dcy * dcy) < bound2
+    return small, (qax, qay, qbx, qby, qcx, qcy), (dax, day, dbx, dby, dcx, dcy)
+
+
+@physics_jit(**INLINE_JIT)
 def leg_split(b0, b1, b2, ex, ey, sj, inv):
     """Loads (N_j, N_l) of the two legs left when the third is unloaded (section 2.4):
     N_j + N_l = b0 and s_j N_j + s_l N_l = e_x b2 + e_y b1; a leg that would still pull
@@ -234,6 +256,7 @@ def advance_robot(p, state, istate, rng, command, r, steps, diag, rec, col, rec_
     max_sweeps = int(p[P_MAX_SWEEPS])
     tol = p[P_TOL]
     stick = p[P_STICK] != 0.0
+    margin2 = p[P_JACOBI_MARGIN] * p[P_JACOBI_MARGIN]
     lxa, lya, lxb, lyb, lxc, lyc = p[P_LXA], p[P_LYA], p[P_LXB], p[P_LYB], p[P_LXC], p[P_LYC]
     mua, mub, muc = p[P_MUA], p[P_MUB], p[P_MUC]
     inv_wa, inv_wb, inv_wc = p[P_INV_WA], p[P_INV_WB], p[P_INV_WC]
@@ -285,6 +308,7 @@ def advance_robot(p, state, istate, rng, command, r, steps, diag, rec, col, rec_
     n_sweeps = 0
     n_cap = 0
     n_stick = 0
+    n_jacobi = 0
     rec_left = rec_first
     rec_i = 0
     unloaded_since = state[S_UNLOADED, r]
@@ -414,8 +438,7 @@ def advance_robot(p, state, istate, rng, command, r, steps, diag, rec, col, rec_
         # Stopping the body takes a total impulse M_p |V|, at most sum_k lim_k.
         if stick and lim_sum > 0.0 and mp * mp * (vx * vx + vy * vy) <= lim_sum * lim_sum:
             stuck, qax, qay, qbx, qby, qcx, qcy = stick_impulses(
-                vx, vy, om, pax, pay, pbx, pby, pcx, pcy, rax, ray, rbx, rby, rcx, rcy,
-                lim_a, lim_b, lim_c, mp, iz)
+                vx, vy, om, rax, ray, rbx, rby, rcx, rcy, lim_a, lim_b, lim_c, mp, iz)
             if stuck:
                 n_stick += 1
                 pax, pay, pbx, pby, pcx, pcy = qax, qay, qbx, qby, qcx, qcy
@@ -430,8 +453,22 @@ def advance_robot(p, state, istate, rng, command, r, steps, diag, rec, col, rec_
             if lim_sum > 0.0:
                 lim_max = max(lim_a, lim_b, lim_c)
                 tol2 = (tol * lim_max) * (tol * lim_max)
-                converged = False
-                for _sweep in range(max_sweeps):
+                # The three contact updates from the same twist (a Jacobi sweep): if all
+                # are below tol / (1 + r)^2, the Gauss-Seidel sweep would stop at once (see
+                # params.jacobi_margin); keep this sweep instead of running it in sequence.
+                converged, new, change = jacobi_check(
+                    vx, vy, om, pax, pay, pbx, pby, pcx, pcy, rax, ray, rbx, rby, rcx, rcy,
+                    lim_a, lim_b, lim_c, inv_wa, inv_wb, inv_wc, tol2 * margin2)
+                if converged:
+                    n_sweeps += 1
+                    n_jacobi += 1
+                    dax, day, dbx, dby, dcx, dcy = change
+                    vx += (dax + dbx + dcx) * inv_mp
+                    vy += (day + dby + dcy) * inv_mp
+                    om += ((rax * day - ray * dax) + (rbx * dby - rby * dbx)
+                           + (rcx * dcy - rcy * dcx)) * inv_iz
+                    pax, pay, pbx, pby, pcx, pcy = new
+                for _sweep in range(0 if converged else max_sweeps):
                     vx, vy, om, pax, pay, da = contact(vx, vy, om, pax, pay, rax, ray, lim_a,
                                                        inv_wa, inv_mp, inv_iz)
                     vx, vy, om, pbx, pby, db = contact(vx, vy, om, pbx, pby, rbx, rby, lim_b,
@@ -454,7 +491,12 @@ def advance_robot(p, state, istate, rng, command, r, steps, diag, rec, col, rec_
         ay = -sps * axw + cps * ayw
         dpsi = om * dt
         psi += dpsi
-        cps, sps = rotate(cps, sps, dpsi)
+        cos_d, sin_d = cos_sin(dpsi)
+        cps, sps = cps * cos_d - sps * sin_d, sps * cos_d + cps * sin_d
+        # the impulses turn with the body: the next warm start in the body's own frame
+        pax, pay = pax * cos_d - pay * sin_d, pay * cos_d + pax * sin_d
+        pbx, pby = pbx * cos_d - pby * sin_d, pby * cos_d + pbx * sin_d
+        pcx, pcy = pcx * cos_d - pcy * sin_d, pcy * cos_d + pcx * sin_d
 
         if col >= 0:
             rec_left -= 1
@@ -499,6 +541,7 @@ def advance_robot(p, state, istate, rng, command, r, steps, diag, rec, col, rec_
     diag[D_SWEEPS, r] += n_sweeps
     diag[D_SWEEP_CAP, r] += n_cap
     diag[D_STICK, r] += n_stick
+    diag[D_JACOBI, r] += n_jacobi
 
 
 @physics_jit(**PARALLEL_JIT)

@@ -21,8 +21,9 @@ S_V_D, S_V_E = 12, 13                # held motor voltages (V)
 S_EPS_D, S_EPS_E = 14, 15            # current speed-noise samples (fraction)
 S_REF_D, S_REF_E = 16, 17            # speed references in force since the last tick (rad/s)
 S_AX, S_AY = 18, 19                  # body-frame CM acceleration of the previous step (m/s^2)
-S_PAX, S_PAY = 20, 21                # friction impulses of the previous step (N s, world):
-S_PBX, S_PBY = 22, 23                # the PGS warm start
+S_PAX, S_PAY = 20, 21                # friction impulses of the previous step (N s, world,
+S_PBX, S_PBY = 22, 23                # turned with the body by its last yaw step): the PGS
+                                     # warm start
 S_PCX, S_PCY = 24, 25
 S_NA, S_NB, S_NC = 26, 27, 28        # leg normal forces of the last step (N)
 # cos and sin of theta_D, theta_E and psi: set from the angles at every control tick and
@@ -58,7 +59,8 @@ D_HOP = 2         # steps with total normal force <= 0 (outside the model's vali
 D_SWEEPS = 3      # PGS sweeps, summed
 D_SWEEP_CAP = 4   # steps whose PGS stopped at the sweep cap without converging
 D_STICK = 5       # steps solved exactly by the all-legs-stick test (no PGS sweep)
-D_COUNT = 6
+D_JACOBI = 6      # steps whose first sweep was certified by the Jacobi check (dynamics.py)
+D_COUNT = 7
 
 # ------------------------------------------------------------------ record rows
 R_X, R_Y, R_PSI, R_W_D, R_W_E, R_NA, R_NB, R_NC, R_UNLOADED = range(9)
@@ -118,7 +120,8 @@ P_G12 = 47
 P_G20 = 48
 P_G21 = 49
 P_G22 = 50
-P_UA_EX = 51          # split when leg A is dropped: j = B, l = C; e = (l - j)/|l - j|, s_j = r_j . e, 1/(s_l - s_j)
+# leg-unloading split when leg k is dropped: e = (l - j) / |l - j|, s_j = r_j . e, 1 / (s_l - s_j)
+P_UA_EX = 51          # split when leg A is dropped: j = B, l = C
 P_UA_EY = 52
 P_UA_SJ = 53
 P_UA_INV = 54
@@ -131,7 +134,8 @@ P_UC_EY = 60
 P_UC_SJ = 61
 P_UC_INV = 62
 P_STICK = 63          # 1.0: try the exact all-legs-stick solution before PGS
-P_COUNT = 64
+P_JACOBI_MARGIN = 64  # 1 / (1 + r)^2 of the Jacobi check (params.jacobi_margin)
+P_COUNT = 65
 PARAM_NAMES = (
     'dt', 'm', 'r', 'g', 'mp', 'h', 'd', 'zc', 'cx', 'cy', 'iz', 'ke', 'kt', 'res',
     'jm', 'bm', 'cm', 'vmax', 'kp', 'ki', 'tc', 'n_tick', 'n_noise', 'noise',
@@ -139,4 +143,4 @@ PARAM_NAMES = (
     'lyb', 'lxc', 'lyc', 'mua', 'mub', 'muc', 'inv_wa', 'inv_wb', 'inv_wc', 'g00',
     'g01', 'g02', 'g10', 'g11', 'g12', 'g20', 'g21', 'g22', 'ua_ex', 'ua_ey', 'ua_sj',
     'ua_inv', 'ub_ex', 'ub_ey', 'ub_sj', 'ub_inv', 'uc_ex', 'uc_ey', 'uc_sj', 'uc_inv',
-    'stick')
+    'stick', 'jacobi_margin')

@@ -174,6 +174,22 @@ def check_robot(robot: Robot) -> None:
                           f"of the base centre (inside the leg triangle)")
 
 
+def jacobi_margin(levers: np.ndarray, mp: float, iz: float) -> float:
+    """1 / (1 + r)^2, r the largest coupling ratio of two legs' PGS updates.
+
+    A change dP_j of leg j's impulse moves leg k's slip velocity by at most
+    |dP_j| (1/M_p + |rho_j| |rho_k| / I_z), so leg k's next PGS update by at most r |dP_j|,
+    r = max over j, k of (1/M_p + |rho_j| |rho_k| / I_z) / (1/M_p + |rho_k|^2 / I_z) (the
+    projection onto a disk does not lengthen distances). If the three updates computed from
+    one twist are all below m = tol / (1 + r)^2, those of a Gauss-Seidel sweep are below
+    m, m (1 + r) and m (1 + r)^2 = tol: the sweep would stop.
+    """
+    lengths = np.hypot(levers[:, 0], levers[:, 1])
+    r = max((1.0 / mp + lj * lk / iz) / (1.0 / mp + lk * lk / iz)
+            for lj in lengths for lk in lengths)
+    return 1.0 / (1.0 + r) ** 2
+
+
 def pack(robot: Robot) -> np.ndarray:
     """The packed float64 parameter vector of layout.P_* (read by the kernels)."""
     c, mo, s = robot.control, robot.motor, robot.solver
@@ -207,6 +223,7 @@ def pack(robot: Robot) -> np.ndarray:
                                   (L.P_LXC, L.P_INV_WC))):
         p[ix], p[ix + 1] = levers[k]
         p[iw] = 1.0 / (1.0 / mp + float(levers[k] @ levers[k]) / iz)
+    p[L.P_JACOBI_MARGIN] = jacobi_margin(levers, mp, iz)
     # Rows of G: sum N, sum y_k N_k, sum x_k N_k (moments about the body origin).
     g = np.array([[1.0, 1.0, 1.0], legs[:, 1], legs[:, 0]])
     p[L.P_G00:L.P_G22 + 1] = np.linalg.inv(g).ravel()

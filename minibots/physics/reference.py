@@ -62,7 +62,10 @@ def _motor(v, w, sin_th, p):
 def _rotate(c, s, delta):
     """(cos, sin) of angle + delta from (cos, sin) of angle (series for small delta)."""
     d2 = delta * delta
-    if d2 < 0.05 * 0.05:
+    if d2 < 1e-3 * 1e-3:
+        cos_d = 1.0 - d2 * (1 / 2 - d2 * (1 / 24))
+        sin_d = delta * (1.0 - d2 * (1 / 6 - d2 * (1 / 120)))
+    elif d2 < 0.05 * 0.05:
         cos_d = 1.0 - d2 * (1 / 2 - d2 * (1 / 24 - d2 * (1 / 720 - d2 * (1 / 40320))))
         sin_d = delta * (1.0 - d2 * (1 / 6 - d2 * (1 / 120 - d2 * (1 / 5040 - d2 * (1 / 362880)))))
     else:
@@ -192,18 +195,18 @@ def step(s: dict, p: dict, command: np.ndarray, rng: np.ndarray) -> None:
     stuck = False
     total = lim[0] + lim[1] + lim[2]
     if p["stick"] and total > 0.0 and mp * mp * (V[0] * V[0] + V[1] * V[1]) <= total * total:
-        # the change of the warm start least in sum |dP_k|^2 / lim_k that stops the body:
-        # dP_k = lim_k A_k^T lambda, (sum_k lim_k A_k A_k^T) lambda = residual
-        res = np.array([-mp * V[0] - sum(q[0] for q in P), -mp * V[1] - sum(q[1] for q in P),
-                        -iz * Om - sum(_cross(levers[k], P[k]) for k in range(3))])
+        # of the impulses that stop the body, the least in sum |P_k|^2 / lim_k:
+        # P_k = lim_k A_k^T lambda, (sum_k lim_k A_k A_k^T) lambda = (-M_p V, -I_z Omega)
+        res = np.array([-mp * V[0], -mp * V[1], -iz * Om])
         sx = lim[0] * levers[0][0] + lim[1] * levers[1][0] + lim[2] * levers[2][0]
         sy = lim[0] * levers[0][1] + lim[1] * levers[1][1] + lim[2] * levers[2][1]
         s2 = sum(lim[k] * (levers[k][0] * levers[k][0] + levers[k][1] * levers[k][1])
                  for k in range(3))
-        lt = (res[2] + (sy * res[0] - sx * res[1]) / total) / (s2 - (sx * sx + sy * sy) / total)
-        lx, ly = (res[0] + sy * lt) / total, (res[1] - sx * lt) / total
-        Q = [np.array([P[k][0] + lim[k] * (lx - levers[k][1] * lt),
-                       P[k][1] + lim[k] * (ly + levers[k][0] * lt)]) for k in range(3)]
+        inv = 1.0 / total
+        lt = (res[2] + (sy * res[0] - sx * res[1]) * inv) / (s2 - (sx * sx + sy * sy) * inv)
+        lx, ly = (res[0] + sy * lt) * inv, (res[1] - sx * lt) * inv
+        Q = [np.array([lim[k] * (lx - levers[k][1] * lt), lim[k] * (ly + levers[k][0] * lt)])
+             for k in range(3)]
         if all(Q[k][0] * Q[k][0] + Q[k][1] * Q[k][1] <= lim[k] * lim[k] for k in range(3)):
             stuck, P = True, Q
             V, Om = np.zeros(2), 0.0
@@ -211,7 +214,19 @@ def step(s: dict, p: dict, command: np.ndarray, rng: np.ndarray) -> None:
         V = V + (P[0] + P[1] + P[2]) * inv_mp
         Om = Om + sum(_cross(levers[k], P[k]) for k in range(3)) * inv_iz
         if total > 0.0:
-            for _sweep in range(int(p["max_sweeps"])):
+            # a Jacobi sweep (every leg from the same twist) that certifies the first
+            # Gauss-Seidel sweep would stop (params.jacobi_margin) replaces that sweep
+            tol2 = (p["tol"] * max(lim)) * (p["tol"] * max(lim))
+            bound2 = tol2 * (p["jacobi_margin"] * p["jacobi_margin"])
+            new = [_clip(P[k] - (V + Om * np.array([-levers[k][1], levers[k][0]])) * inv_w[k],
+                         lim[k]) for k in range(3)]
+            dP = [new[k] - P[k] for k in range(3)]
+            sweeps = int(p["max_sweeps"])
+            if max(d[0] * d[0] + d[1] * d[1] for d in dP) < bound2:
+                V = V + (dP[0] + dP[1] + dP[2]) * inv_mp
+                Om = Om + sum(_cross(levers[k], dP[k]) for k in range(3)) * inv_iz
+                P, sweeps = new, 0
+            for _sweep in range(sweeps):
                 biggest = 0.0
                 for k in range(3):
                     u = V + Om * np.array([-levers[k][1], levers[k][0]])
@@ -221,7 +236,7 @@ def step(s: dict, p: dict, command: np.ndarray, rng: np.ndarray) -> None:
                     Om = Om + _cross(levers[k], dP) * inv_iz
                     P[k] = new
                     biggest = max(biggest, dP[0] * dP[0] + dP[1] * dP[1])
-                if biggest < (p["tol"] * max(lim)) * (p["tol"] * max(lim)):
+                if biggest < tol2:
                     break
 
     # 5. pose and the body-frame acceleration for the next step
@@ -232,6 +247,7 @@ def step(s: dict, p: dict, command: np.ndarray, rng: np.ndarray) -> None:
     s["a_y"] = -sn * a_world[0] + c * a_world[1]
     s["psi"] += Om * dt
     s["cos_psi"], s["sin_psi"] = _rotate(c, sn, Om * dt)
+    P = [np.array(_rotate(q[0], q[1], Om * dt)) for q in P]   # impulses turn with the body
     s["VX"], s["VY"], s["omega"] = V[0], V[1], Om
     for i, k in enumerate("ABC"):
         s[f"P_{k}x"], s[f"P_{k}y"] = P[i][0], P[i][1]
