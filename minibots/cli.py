@@ -98,14 +98,26 @@ def bench(
     every: int = typer.Option(200, help="Episodes between epsilon decays (train.epsilon.every)."),
     single_episodes: int = typer.Option(200_000, help="Episodes of the one-thread, one-run "
                                         "measurement (0 skips it)."),
+    training: bool = typer.Option(True, "--training/--no-training",
+                                  help="Measure training (--no-training: physics only)."),
+    physics_robots: int = typer.Option(0, help="Also measure the physics integration with "
+                                       "this many robots under heading control (make bench: "
+                                       "1000; 0 skips it)."),
 ) -> None:
-    """Measure training throughput: episodes/s and robot-steps/s, all cores and one thread."""
+    """Measure training throughput: episodes/s and robot-steps/s, all cores and one thread;
+    optionally the physics integration's robot-substeps/s."""
     from .bench import run_bench
     from .errors import MinibotsError
 
     try:
-        for line in run_bench(scenario, algorithm, runs, episodes, every, single_episodes):
-            typer.echo(line)
+        if training:
+            for line in run_bench(scenario, algorithm, runs, episodes, every, single_episodes):
+                typer.echo(line)
+        if physics_robots:
+            from .physics.bench import run_physics_bench
+
+            for line in run_physics_bench(robots=physics_robots):
+                typer.echo(line)
     except MinibotsError as exc:
         _fail(str(exc))
 
