@@ -28,6 +28,7 @@ train:  # Learning budget, rates and the training-side reading switches.
   max_steps: 200  # joint steps before an episode is truncated
   truncation: fail  # fail: reaching max_steps gives every moving robot -L and a terminal update
   discount: per_step  # per_cm discounts the bootstrap by gamma^(step length)
+  checkpoint_every_s: 300.0  # seconds of wall time between checkpoints of `minibots train` (tables, generator states, curve; 0: only on Ctrl-C / SIGTERM); results do not depend on it
   epsilon:  # Epsilon-greedy schedule: start * decay^(episode // every), 0 after the explore share.
     start: 0.9  # initial exploration rate
     decay: 0.999  # multiplier applied every `every` episodes

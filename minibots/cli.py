@@ -36,35 +36,59 @@ def _set_threads(threads: int) -> None:
 
 @app.command()
 def train(
-    config: Path = typer.Option(..., "--config", "-c", help="YAML config file (see configs/)."),
-    out: Path = typer.Option(..., "--out", "-o", help="Run directory to create."),
+    config: Optional[Path] = typer.Option(None, "--config", "-c",
+                                          help="YAML config file (see configs/)."),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Run directory to create."),
     set_: Optional[list[str]] = typer.Option(None, "--set", help=SET_HELP),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace --out if it exists."),
+    resume: Optional[Path] = typer.Option(None, "--resume", help="Continue the interrupted "
+                                          "or killed training in this run directory from its "
+                                          "last checkpoint (same results as never stopping)."),
     threads: int = typer.Option(0, help="Numba threads (0 = all cores)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
-    """Train every run of a config and write a run directory (tables, curve, summary)."""
+    """Train every run of a config and write a run directory (tables, curve, summary).
+
+    Checkpoints go into the run directory every train.checkpoint_every_s seconds and on
+    Ctrl-C / SIGTERM; `minibots train --resume DIR` continues from the last one.
+    """
+    from . import rundir
     from .config import load_config
     from .errors import MinibotsError
     from .report import result_table
-    from .rundir import check_destination, write_run
+    from .train import start_state
     from .train import train as run_training
 
     try:
-        cfg = load_config(config, set_ or [])
-        check_destination(out, overwrite)
+        if resume is not None:
+            if config is not None or out is not None or set_ or overwrite:
+                raise MinibotsError("--resume DIR takes the config and output from DIR: "
+                                    "drop --config, --out, --set and --overwrite")
+            out = resume
+            state = rundir.load_checkpoint(resume)
+            rundir.check_space(out, state.q.nbytes)
+        else:
+            if config is None or out is None:
+                raise MinibotsError("pass --config FILE and --out DIR (or --resume DIR)")
+            state = start_state(load_config(config, set_ or []))
+            rundir.start_run(out, state, overwrite)
         _set_threads(threads)
+        cfg = state.config
         with _ProgressBar(cfg.train.episodes, quiet) as progress:
-            result = run_training(cfg, progress=progress)
-        doc = write_run(out, result, overwrite=overwrite)
+            result = run_training(cfg, progress=progress, resume=state,
+                                  checkpoint=lambda r: rundir.write_checkpoint(out, r))
+        if not result.interrupted:
+            doc = rundir.finish_run(out, result)
     except MinibotsError as exc:
         _fail(str(exc))
-    except KeyboardInterrupt:  # before training started or while writing: nothing kept
-        typer.echo("interrupted; nothing written", err=True)
+    except KeyboardInterrupt:  # a second Ctrl-C: stop at once, keep the last checkpoint
+        typer.echo(f"interrupted; {out} keeps its last checkpoint, if any "
+                   f"(minibots train --resume {out})", err=True)
         raise typer.Exit(130)
     if result.interrupted:
-        typer.echo(f"interrupted after {result.episodes_done} of {cfg.train.episodes} "
-                   f"episodes; partial tables written to {out} (status: interrupted)", err=True)
+        typer.echo(f"interrupted after {result.episodes_done:,} of {cfg.train.episodes:,} "
+                   f"episodes; checkpoint saved in {out}. Resume with:\n"
+                   f"  minibots train --resume {out}", err=True)
         raise typer.Exit(130)
     typer.echo(result_table(doc))
     typer.echo(f"wrote {out}")

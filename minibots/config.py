@@ -93,6 +93,10 @@ class Train:
         default="fail")
     discount: Literal["per_step", "per_cm"] = _doc(
         "per_cm discounts the bootstrap by gamma^(step length)", default="per_step")
+    checkpoint_every_s: float = _doc(
+        "seconds of wall time between checkpoints of `minibots train` (tables, generator "
+        "states, curve; 0: only on Ctrl-C / SIGTERM); results do not depend on it",
+        "non_negative", default=300.0)
     epsilon: Epsilon = field(default_factory=Epsilon)
 
 

@@ -4,10 +4,15 @@
     tables.npz     q (single) or q_a and q_b (double), shape (runs, robots, states, 8)
     curve.csv      run, episode, epsilon, success_rate, path_length_cm, no_failure_rate,
                    path_steps (greedy test at regular points of training)
-    summary.json   runs (final greedy test per run), aggregates, timings, versions, git
+    summary.json   status (running | interrupted | complete), runs (final greedy test per
+                   run), aggregates, timings, versions, git
+    checkpoint.npz while not complete: the whole training state (train.TrainResult),
+                   from which `minibots train --resume DIR` continues bit-identically
 
-The directory is assembled under a temporary name beside its destination and renamed
-into place at the end, so a failed or interrupted write never leaves a partial DIR.
+``minibots train`` creates DIR at once (config.yaml, summary.json with status running),
+checkpoints into it, and writes the results last, summary.json after everything else.
+``write_run`` writes a finished training in one go (sweeps). Every file is atomic
+(``minibots.atomic``): a killed process never leaves a truncated one.
 """
 
 from __future__ import annotations
@@ -17,14 +22,15 @@ import json
 import math
 import os
 import platform
+import shutil
 import subprocess
 from pathlib import Path
 
 import numpy as np
 
 from . import __version__, seeding
-from .atomic import atomic_dir
-from .config import dump_yaml
+from .atomic import atomic_dir, atomic_file, write_file
+from .config import Config, dump_yaml, load_config
 from .errors import MinibotsError
 from .train import TrainResult
 
@@ -33,6 +39,7 @@ CURVE_COLUMNS = ("run", "episode", "epsilon", "success_rate", "path_length_cm",
                  "no_failure_rate", "path_steps")
 RATE_KEYS = ("success_rate", "no_failure_rate", "truncation_rate", "path_length_cm",
              "path_steps")
+CHECKPOINT = "checkpoint.npz"
 
 
 def check_destination(out: Path, overwrite: bool) -> None:
@@ -90,8 +97,8 @@ def _clean(value):
     return value
 
 
-def summary(result: TrainResult) -> dict:
-    """The summary.json document of a training."""
+def summary(result: TrainResult, status: str = "complete") -> dict:
+    """The summary.json document of a training: running, interrupted or complete."""
     c = result.config
     seconds = max(result.train_seconds, 1e-9)
     runs = []
@@ -105,7 +112,7 @@ def summary(result: TrainResult) -> dict:
         aggregate[f"{key}_mean"], aggregate[f"{key}_std"] = mean, std
     return {
         "format_version": FORMAT_VERSION,
-        "status": "interrupted" if result.interrupted else "complete",
+        "status": status,
         "scenario": c.scenario.name,
         "algorithm": c.algorithm,
         "episodes_done": result.episodes_done,
@@ -128,23 +135,115 @@ def _numba_threads() -> int:
     return numba.get_num_threads()
 
 
+def _write_results(where: Path, result: TrainResult) -> dict:
+    """tables.npz, curve.csv, then summary.json of a finished training; returns the summary."""
+    q = result.q
+    arrays = {"q": q[..., 0, :]} if q.shape[3] == 1 else {"q_a": q[..., 0, :],
+                                                          "q_b": q[..., 1, :]}
+    with atomic_file(where / "tables.npz") as tmp, open(tmp, "wb") as fh:
+        np.savez_compressed(fh, **arrays)
+    with atomic_file(where / "curve.csv") as tmp, open(tmp, "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=CURVE_COLUMNS)
+        writer.writeheader()
+        writer.writerows(result.curve)
+    doc = summary(result)
+    write_file(where / "summary.json", json.dumps(doc, indent=2) + "\n")
+    return doc
+
+
 def write_run(out: Path, result: TrainResult, overwrite: bool = False) -> dict:
-    """Write a run directory atomically; returns the summary written."""
+    """Write a finished training's run directory in one atomic step; returns the summary."""
     out = Path(out)
     check_destination(out, overwrite)
-    doc = summary(result)
     with atomic_dir(out) as tmp:
         (tmp / "config.yaml").write_text(dump_yaml(result.config))
-        q = result.q
-        arrays = {"q": q[..., 0, :]} if q.shape[3] == 1 else {"q_a": q[..., 0, :],
-                                                              "q_b": q[..., 1, :]}
-        np.savez_compressed(tmp / "tables.npz", **arrays)
-        with open(tmp / "curve.csv", "w", newline="") as fh:
-            writer = csv.DictWriter(fh, fieldnames=CURVE_COLUMNS)
-            writer.writeheader()
-            writer.writerows(result.curve)
-        (tmp / "summary.json").write_text(json.dumps(doc, indent=2) + "\n")
+        return _write_results(tmp, result)
+
+
+def check_space(out: Path, table_bytes: int) -> None:
+    """Refuse to start when the disk cannot hold a checkpoint and the final tables."""
+    ancestor = Path(out).resolve()
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    free = shutil.disk_usage(ancestor).free
+    need = 2 * table_bytes + (1 << 20)
+    if free < need:
+        raise MinibotsError(f"{ancestor} has {free / 2**20:,.0f} MB free; this training needs "
+                            f"about {need / 2**20:,.0f} MB (a checkpoint and the tables)")
+
+
+def start_run(out: Path, result: TrainResult, overwrite: bool = False) -> None:
+    """Create DIR for a training about to start: config.yaml and a 'running' summary."""
+    out = Path(out)
+    check_destination(out, overwrite)
+    check_space(out, result.q.nbytes)
+    with atomic_dir(out) as tmp:
+        (tmp / "config.yaml").write_text(dump_yaml(result.config))
+        (tmp / "summary.json").write_text(json.dumps(summary(result, "running"), indent=2)
+                                          + "\n")
+
+
+def write_checkpoint(out: Path, result: TrainResult) -> None:
+    """Save the whole training state into DIR/checkpoint.npz, then the summary's status."""
+    from .kernels import SOURCE_KEY
+
+    out = Path(out)
+    with atomic_file(out / CHECKPOINT) as tmp, open(tmp, "wb") as fh:
+        np.savez(fh, q=result.q, rng=result.rng, curve_rng=result.curve_rng,
+                 counters=result.counters, episodes_done=result.episodes_done,
+                 train_seconds=result.train_seconds, curve=json.dumps(result.curve),
+                 kernels=SOURCE_KEY, minibots=__version__, format_version=FORMAT_VERSION)
+    status = "interrupted" if result.interrupted else "running"
+    write_file(out / "summary.json", json.dumps(summary(result, status), indent=2) + "\n")
+
+
+def finish_run(out: Path, result: TrainResult) -> dict:
+    """Write a finished training's results into its DIR and drop the checkpoint."""
+    doc = _write_results(Path(out), result)
+    (Path(out) / CHECKPOINT).unlink(missing_ok=True)
     return doc
+
+
+def load_checkpoint(out: Path) -> TrainResult:
+    """The training state saved in DIR, checked to be resumable by this minibots."""
+    from .kernels import SOURCE_KEY
+
+    out = Path(out)
+    if not out.is_dir():
+        raise MinibotsError(f"--resume {out}: not a run directory")
+    doc = load_summary(out)
+    if doc.get("format_version") != FORMAT_VERSION:
+        raise MinibotsError(f"{out / 'summary.json'}: run directory format "
+                            f"{doc.get('format_version')!r}, this minibots reads "
+                            f"{FORMAT_VERSION}")
+    if doc.get("status") == "complete":
+        raise MinibotsError(f"--resume {out}: the training is already complete")
+    path = out / CHECKPOINT
+    if not path.is_file():
+        raise MinibotsError(f"{path} is missing: the training stopped before its first "
+                            f"checkpoint; start it again with --overwrite")
+    config: Config = load_config(out / "config.yaml")
+    try:
+        with np.load(path) as data:
+            saved = {key: data[key] for key in data.files}
+    except (OSError, ValueError, EOFError) as exc:
+        raise MinibotsError(f"cannot read {path}: {exc}") from None
+    if str(saved.get("kernels")) != SOURCE_KEY:
+        raise MinibotsError(f"{path} was written by minibots {saved.get('minibots')} with other "
+                            f"kernels: resuming would not reproduce the uninterrupted run")
+    from .world import build_world_for
+
+    world = build_world_for(config)
+    shape = (config.train.runs, world.cell.shape[0], world.n_states,
+             1 if config.algorithm == "single" else 2, 8)
+    if saved["q"].shape != shape or saved["rng"].shape != (config.train.runs, 4):
+        raise MinibotsError(f"{path}: tables of shape {saved['q'].shape}, expected {shape} "
+                            f"for {out / 'config.yaml'}")
+    return TrainResult(config=config, q=saved["q"], rng=saved["rng"],
+                       curve_rng=saved["curve_rng"], counters=saved["counters"],
+                       curve=json.loads(str(saved["curve"])),
+                       episodes_done=int(saved["episodes_done"]),
+                       train_seconds=float(saved["train_seconds"]))
 
 
 def load_summary(run_dir: Path) -> dict:

@@ -1,21 +1,27 @@
 """Training driver: allocate every run's tables, call the parallel kernel in chunks,
 take learning-curve points, run the final greedy test. No printing: progress goes to an
-optional callback, results come back as a TrainResult for ``minibots.rundir`` to write.
+optional callback, checkpoints to another, results come back as a TrainResult for
+``minibots.rundir`` to write. A TrainResult is also the complete training state: tables,
+generator states and counters, from which ``train(..., resume=...)`` continues with
+bit-identical results.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
+import signal
+import threading
 import time
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, Iterator
 
 import numpy as np
 
 from . import seeding
 from .config import Config
 from .errors import MinibotsError
-from .kernels.grid import N_ACTIONS, SINGLE, Rules, World, epsilon_at
+from .kernels.grid import N_ACTIONS, Rules, World, epsilon_at
 from .kernels.learning import STAT_COLUMNS, evaluate_runs, train_chunk
 from .world import build_rules, build_world_for
 
@@ -33,16 +39,22 @@ class Progress:
 
 @dataclass
 class TrainResult:
-    """Tables, learning curve and test statistics of every run of one training."""
+    """Tables, generator states, learning curve and test statistics of every run."""
 
     config: Config
     q: np.ndarray                      # (runs, robots, states, tables, actions)
+    rng: np.ndarray                    # (runs, 4) uint64: training streams, as advanced
+    curve_rng: np.ndarray              # (runs, 4) uint64: learning-curve test streams
+    counters: np.ndarray               # (runs, 3) int64: robot-steps, wins, start failure
     curve: list[dict] = field(default_factory=list)
     test: list[dict] = field(default_factory=list)
     episodes_done: int = 0
-    robot_steps: int = 0
     train_seconds: float = 0.0
     interrupted: bool = False
+
+    @property
+    def robot_steps(self) -> int:
+        return int(self.counters[:, 0].sum())
 
 
 def stats_to_rows(stats: np.ndarray) -> list[dict]:
@@ -90,27 +102,60 @@ def _allocate_tables(shape: tuple[int, ...]) -> np.ndarray:
                             f"can allocate: lower train.runs or scenario.board_cm") from None
 
 
-def train(config: Config, progress: Callable[[Progress], None] | None = None,
-          chunk_seconds: float = 0.5) -> TrainResult:
-    """Train ``config.train.runs`` independent runs; Ctrl-C stops after the current chunk.
+def start_state(config: Config) -> TrainResult:
+    """Zeroed tables and fresh generator states: episode 0 of every run."""
+    world = build_world_for(config)
+    t = config.train
+    tables = 1 if config.algorithm == "single" else 2
+    q = _allocate_tables((t.runs, world.cell.shape[0], world.n_states, tables, N_ACTIONS))
+    return TrainResult(config=config, q=q, rng=seeding.states(t.seed, t.runs, seeding.TRAIN),
+                       curve_rng=seeding.states(t.seed, t.runs, seeding.CURVE),
+                       counters=np.zeros((t.runs, 3), np.int64))
 
-    Chunks only set how often Python regains control: the tables are identical for any
-    chunking because each run's generator state persists between calls.
+
+@contextlib.contextmanager
+def _stop_requests() -> Iterator[Callable[[], bool]]:
+    """While training, Ctrl-C and SIGTERM only ask the loop to stop after its chunk (so the
+    state stays consistent); a second Ctrl-C interrupts at once. Main thread only."""
+    requested = []
+    if threading.current_thread() is not threading.main_thread():
+        yield lambda: False
+        return
+
+    def ask(signum, frame):
+        if requested and signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        requested.append(signum)
+
+    previous = {sig: signal.signal(sig, ask) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield lambda: bool(requested)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def train(config: Config, progress: Callable[[Progress], None] | None = None,
+          chunk_seconds: float = 0.5, resume: TrainResult | None = None,
+          checkpoint: Callable[[TrainResult], None] | None = None) -> TrainResult:
+    """Train ``config.train.runs`` independent runs (or continue ``resume``).
+
+    Ctrl-C / SIGTERM stop after the current chunk with ``interrupted`` set. ``checkpoint``
+    is called with the state every ``train.checkpoint_every_s`` seconds and on such a
+    stop. Chunks only set how often Python regains control: the tables are identical for
+    any chunking, and after a resume, because each run's generator state persists.
     """
     world, rules = build_world_for(config), build_rules(config)
     t = config.train
-    robots = world.cell.shape[0]
-    tables = 1 if rules.algorithm == SINGLE else 2
-    q = _allocate_tables((t.runs, robots, world.n_states, tables, N_ACTIONS))
-    rng = seeding.states(t.seed, t.runs, seeding.TRAIN)
-    curve_rng = seeding.states(t.seed, t.runs, seeding.CURVE)
-    counters = np.zeros((t.runs, 3), np.int64)
-    result = TrainResult(config=config, q=q)
+    result = resume if resume is not None else start_state(config)
+    result.interrupted = False
+    q, rng, counters = result.q, result.rng, result.counters
     stops = curve_episodes(t.episodes, config.eval.curve_points)
     chunk = 256
-    done = 0
-    start = time.perf_counter()
-    try:
+    done = result.episodes_done
+    start = time.perf_counter() - result.train_seconds
+    saved = time.perf_counter()
+    with _stop_requests() as stop_requested:
         while done < t.episodes:
             upto = min(done + chunk, t.episodes, next((s for s in stops if s > done), t.episodes))
             tic = time.perf_counter()
@@ -125,7 +170,8 @@ def train(config: Config, progress: Callable[[Progress], None] | None = None,
             # Aim for chunk_seconds per call, growing at most 4x at a time.
             chunk = int(min(chunk * 4, max(64, episodes * chunk_seconds / max(elapsed, 1e-6))))
             if done in stops:
-                rows = evaluate_tables(q, world, rules, config.eval.curve_episodes, curve_rng)
+                rows = evaluate_tables(q, world, rules, config.eval.curve_episodes,
+                                       result.curve_rng)
                 eps = epsilon_at(rules, done - 1)
                 for row in rows:
                     result.curve.append({"run": row["run"], "episode": done, "epsilon": eps,
@@ -133,16 +179,20 @@ def train(config: Config, progress: Callable[[Progress], None] | None = None,
                                          "path_length_cm": row["path_length_cm"],
                                          "no_failure_rate": row["no_failure_rate"],
                                          "path_steps": row["path_steps"]})
+            result.episodes_done = done
+            result.train_seconds = time.perf_counter() - start
             if progress:
-                progress(Progress(done, t.episodes, time.perf_counter() - start,
-                                  int(counters[:, 0].sum()), wins / (episodes * t.runs)))
-    except KeyboardInterrupt:
-        result.interrupted = True
-    result.train_seconds = time.perf_counter() - start
-    result.episodes_done = done
-    result.robot_steps = int(counters[:, 0].sum())
-    if not result.interrupted:
-        test_seed = t.seed if config.eval.seed is None else config.eval.seed
-        result.test = evaluate_tables(q, world, rules, config.eval.episodes,
-                                      seeding.states(test_seed, t.runs, seeding.TEST))
+                progress(Progress(done, t.episodes, result.train_seconds, result.robot_steps,
+                                  wins / (episodes * t.runs)))
+            result.interrupted = stop_requested() and done < t.episodes
+            every = t.checkpoint_every_s
+            if checkpoint and (result.interrupted or (
+                    every > 0 and time.perf_counter() - saved >= every and done < t.episodes)):
+                checkpoint(result)
+                saved = time.perf_counter()
+            if result.interrupted:
+                return result
+    test_seed = t.seed if config.eval.seed is None else config.eval.seed
+    result.test = evaluate_tables(q, world, rules, config.eval.episodes,
+                                  seeding.states(test_seed, t.runs, seeding.TEST))
     return result

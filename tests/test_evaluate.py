@@ -20,7 +20,7 @@ from minibots.config import builtin_scenarios, from_dict
 from minibots.kernels.grid import N_ACTIONS
 from minibots.kernels.learning import STAT_COLUMNS, evaluate_runs
 from minibots.rundir import write_run
-from minibots.train import TrainResult, train
+from minibots.train import start_state, train
 from minibots.trajectories import NEIGHBOUR_BINS, record_runs
 from minibots.world import build_rules, build_world_for
 
@@ -89,7 +89,9 @@ def kernel_tables(policies, algorithm="single") -> np.ndarray:
 def make_run(directory: Path, policies, algorithm="single", starts=None, **extra) -> Path:
     """A run directory written by the real writer around hand-built tables."""
     cfg = config(len(policies), algorithm, starts, **extra)
-    write_run(directory, TrainResult(config=cfg, q=kernel_tables(policies, algorithm)))
+    state = start_state(cfg)
+    state.q[:] = kernel_tables(policies, algorithm)
+    write_run(directory, state)
     return directory
 
 

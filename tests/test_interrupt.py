@@ -1,35 +1,161 @@
-"""Ctrl-C during training: a clean stop, partial tables marked interrupted, exit 130."""
+"""Crash-safe training: checkpoints on Ctrl-C / SIGTERM and on a timer, `--resume`, and
+kill -9 at random moments: the resumed tables equal an uninterrupted run's, bit for bit,
+and no truncated or temporary file is ever left behind."""
 
 import json
+import os
+import random
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
-MINIBOTS = str(Path(sys.executable).parent / "minibots")
+import numpy as np
+import pytest
+
+from conftest import minibots_exe, run_cli
+
+ROOT = Path(__file__).resolve().parents[1]
+# Scenario a, 2 runs: about 1.5 s of training on 2 threads once compiled.
+BUDGET = ["--set", "train.runs=2", "--set", "train.episodes=300000", "--set",
+          "train.epsilon.every=30", "--set", "eval.episodes=50", "--set", "eval.curve_points=4"]
 
 
-def test_sigint_stops_training_cleanly(tmp_path):
+def train_cmd(out, *extra):
+    return [minibots_exe(), "train", "--config", "configs/scenario_a.yaml", "--out", str(out),
+            "--quiet", *BUDGET, *extra]
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The uninterrupted run (also warms the kernel cache before any signal is sent)."""
+    out = tmp_path_factory.mktemp("reference") / "run"
+    subprocess.run(train_cmd(out), cwd=ROOT, check=True, capture_output=True, timeout=300)
+    return out
+
+
+def tables(run):
+    with np.load(run / "tables.npz") as data:
+        return {k: data[k] for k in data.files}
+
+
+def assert_same_results(run, reference):
+    mine, ref = tables(run), tables(reference)
+    assert mine.keys() == ref.keys()
+    for key in ref:
+        assert np.array_equal(mine[key], ref[key])
+    assert (run / "curve.csv").read_text() == (reference / "curve.csv").read_text()
+    got, want = (json.loads((d / "summary.json").read_text()) for d in (run, reference))
+    assert got["status"] == "complete" and got["runs"] == want["runs"]
+    assert not (run / "checkpoint.npz").exists()
+
+
+def no_leftovers(directory):
+    return [p for p in Path(directory).rglob(".*")]
+
+
+def wait_for(path, timeout=120):
+    deadline = time.time() + timeout
+    while not path.exists() and time.time() < deadline:
+        time.sleep(0.02)
+    assert path.exists(), f"{path} never appeared"
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_checkpoints_and_resume_completes(tmp_path, reference, sig):
     out = tmp_path / "run"
-    base = [MINIBOTS, "train", "--config", "configs/scenario_f.yaml", "--quiet"]
-    root = Path(__file__).resolve().parents[1]
-    # Warm the kernel cache first so the signal lands during training, not compilation.
-    subprocess.run(base + ["--out", str(tmp_path / "warm"), "--set", "train.runs=1",
-                           "--set", "train.episodes=10", "--set", "eval.episodes=1",
-                           "--set", "eval.curve_points=0"],
-                   cwd=root, check=True, capture_output=True)
-    cmd = base + ["--out", str(out), "--set", "train.runs=2",
-                  "--set", "train.episodes=50000000"]
-    proc = subprocess.Popen(cmd, cwd=root, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
-    time.sleep(6)
-    proc.send_signal(signal.SIGINT)
-    stdout, stderr = proc.communicate(timeout=60)
+    proc = subprocess.Popen(train_cmd(out), cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    wait_for(out / "summary.json")
+    time.sleep(0.4)
+    proc.send_signal(sig)
+    _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
-    assert "Traceback" not in stderr and "interrupted" in stderr
+    assert "Traceback" not in stderr
+    assert f"minibots train --resume {out}" in stderr
     doc = json.loads((out / "summary.json").read_text())
     assert doc["status"] == "interrupted"
-    assert 0 < doc["episodes_done"] < 50_000_000
-    assert (out / "tables.npz").exists()
-    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temp dir left
+    assert 0 < doc["episodes_done"] < 300_000
+    assert (out / "checkpoint.npz").exists() and not (out / "tables.npz").exists()
+    assert not no_leftovers(tmp_path)
+    result = run_cli("train", "--resume", out, "--quiet", cwd=ROOT)
+    assert result.returncode == 0, result.stderr
+    assert_same_results(out, reference)
+
+
+def test_kill_at_random_moments_then_resume(tmp_path, reference):
+    """kill -9 a few times (the timer checkpoints every 0.2 s), resuming each time."""
+    out = tmp_path / "run"
+    rng = random.Random(7)
+    cmd = train_cmd(out, "--set", "train.checkpoint_every_s=0.2")
+    stopped_midway = 0
+    for attempt in range(4):
+        proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+        wait_for(out / "summary.json")
+        time.sleep(rng.uniform(0.3, 1.2))
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        for path in out.iterdir():   # every file present is whole
+            if path.suffix == ".npz":
+                with np.load(path) as data:
+                    [data[k] for k in data.files]
+            elif path.suffix == ".json":
+                json.loads(path.read_text())
+        assert not no_leftovers(tmp_path)
+        if json.loads((out / "summary.json").read_text())["status"] == "complete":
+            break
+        stopped_midway += 1
+        if (out / "checkpoint.npz").exists():
+            cmd = [minibots_exe(), "train", "--resume", str(out), "--quiet"]
+        else:   # killed before the first checkpoint: start over
+            cmd = train_cmd(out, "--set", "train.checkpoint_every_s=0.2", "--overwrite")
+    if json.loads((out / "summary.json").read_text())["status"] != "complete":
+        result = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+        assert result.returncode == 0, result.stderr
+    assert stopped_midway >= 2
+    assert_same_results(out, reference)
+
+
+def test_resume_with_one_thread_matches(tmp_path, reference):
+    out = tmp_path / "run"
+    proc = subprocess.Popen(train_cmd(out, "--threads", "2"), cwd=ROOT,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    wait_for(out / "summary.json")
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=60) == 130
+    env = {**os.environ, "NUMBA_NUM_THREADS": "1"}
+    result = run_cli("train", "--resume", out, "--quiet", cwd=ROOT, env=env)
+    assert result.returncode == 0, result.stderr
+    assert json.loads((out / "summary.json").read_text())["numba_threads"] == 1
+    assert_same_results(out, reference)
+
+
+def test_resume_refusals(tmp_path, reference):
+    done = run_cli("train", "--resume", reference, "--quiet", cwd=ROOT)
+    assert done.returncode == 2 and "already complete" in done.stderr
+    mixed = run_cli("train", "--resume", reference, "--config", "configs/scenario_a.yaml",
+                    cwd=ROOT)
+    assert mixed.returncode == 2 and "drop --config" in mixed.stderr
+    missing = run_cli("train", "--resume", tmp_path / "nowhere", cwd=ROOT)
+    assert missing.returncode == 2 and "not a run directory" in missing.stderr
+    neither = run_cli("train", "--quiet", cwd=ROOT)
+    assert neither.returncode == 2 and "--config FILE and --out DIR" in neither.stderr
+    # A checkpoint from other kernels (or another version) is refused before training.
+    out = tmp_path / "old"
+    proc = subprocess.Popen(train_cmd(out), cwd=ROOT, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    wait_for(out / "summary.json")
+    time.sleep(0.4)
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=60) == 130
+    with np.load(out / "checkpoint.npz") as data:
+        saved = {k: data[k] for k in data.files}
+    np.savez(out / "checkpoint.npz", **{**saved, "kernels": "0123456789ab"})
+    stale = run_cli("train", "--resume", out, cwd=ROOT)
+    assert stale.returncode == 2 and "other kernels" in stale.stderr
+    doc = json.loads((out / "summary.json").read_text())
+    (out / "summary.json").write_text(json.dumps({**doc, "format_version": 99}))
+    future = run_cli("train", "--resume", out, cwd=ROOT)
+    assert future.returncode == 2 and "format 99" in future.stderr

@@ -22,6 +22,7 @@ def _source_key() -> str:
     return digest.hexdigest()[:12]
 
 
+SOURCE_KEY = _source_key()   # also stamps checkpoints: resuming needs the same kernels
 _BASE = Path(os.environ.get("NUMBA_CACHE_DIR") or _HERE / "__pycache__")
-CACHE_DIR = _BASE / f"minibots-{_source_key()}"
+CACHE_DIR = _BASE / f"minibots-{SOURCE_KEY}"
 numba.config.CACHE_DIR = str(CACHE_DIR)
