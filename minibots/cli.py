@@ -114,6 +114,18 @@ def show_config(
 
 
 @app.command()
+def doctor(
+    warm: bool = typer.Option(False, help="Compile (or load) the kernels now, so the next "
+                              "training starts at once."),
+) -> None:
+    """Print versions, numba threading, and the compiled-kernel cache and whether it is warm."""
+    from .doctor import report
+
+    for line in report(warm):
+        typer.echo(line)
+
+
+@app.command()
 def bench(
     scenario: str = typer.Option("f", help="Built-in scenario to train."),
     algorithm: str = typer.Option("double", help="single, double or double_paper."),
