@@ -159,3 +159,34 @@ def test_resume_refusals(tmp_path, reference):
     (out / "summary.json").write_text(json.dumps({**doc, "format_version": 99}))
     future = run_cli("train", "--resume", out, cwd=ROOT)
     assert future.returncode == 2 and "format 99" in future.stderr
+
+
+def test_full_disk_is_refused_before_training(tmp_path, monkeypatch):
+    import shutil
+
+    from minibots import rundir
+    from minibots.config import from_dict
+    from minibots.errors import MinibotsError
+    from minibots.train import start_state
+
+    state = start_state(from_dict({"scenario": "f", "train": {"runs": 20}}))
+    usage = shutil.disk_usage(tmp_path)
+    monkeypatch.setattr(rundir.shutil, "disk_usage",
+                        lambda path: usage._replace(free=100 * 2**20))
+    with pytest.raises(MinibotsError, match=r"has 100 MB free; this training needs about 170 MB"):
+        rundir.start_run(tmp_path / "run", state)
+    assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root may write into read-only directories")
+def test_read_only_location_is_refused_before_training(tmp_path):
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o555)
+    try:
+        result = run_cli("train", "--config", "configs/scenario_a.yaml", "--out",
+                         locked / "run", *BUDGET, cwd=ROOT)
+    finally:
+        locked.chmod(0o755)
+    assert result.returncode == 2 and "cannot write" in result.stderr
+    assert not list(locked.iterdir())
