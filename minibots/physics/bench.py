@@ -5,12 +5,14 @@ heading logic of section 4.3, each steering from psi = 0 to one of the eight hea
 (so most of them turn, some translate), speed noise on, at the configured dt. Reported:
 robot-substeps per second (one robot advanced by one integration step) on all cores and
 for one robot on one thread, robot-seconds simulated per second, and the speed-up over the
-plain-Python twin (``reference.py``) on the same workload.
+plain-Python twin (``reference.py``) on the same workload. One more all-core line shows
+what a looser PGS tolerance would buy (and how little it moves the robots).
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Iterator
 
 import numpy as np
@@ -20,6 +22,8 @@ from . import layout as L
 from . import reference
 from .batch import RobotBatch
 from .params import Robot
+
+RELAXED_TOLERANCE = 1e-4
 
 
 def _heading_batch(robot: Robot, n: int, seed: int = 0) -> RobotBatch:
@@ -60,6 +64,14 @@ def run_physics_bench(robot: Robot | None = None, robots: int = 1000, seconds: f
     sweeps = batch.diag[L.D_SWEEPS].sum() / batch.diag[L.D_STEPS].sum()
     yield (f"  all cores : {rate / 1e6:7.1f} M robot-substeps/s, {rate * dt:8.1f} robot-s/s "
            f"({robots} robots x {steps * dt:g} s in {wall:.1f} s; {sweeps:.2f} PGS sweeps/step)")
+    relaxed = replace(robot, solver=replace(robot.solver, pgs_tolerance=RELAXED_TOLERANCE))
+    fast = _heading_batch(relaxed, robots)
+    fast.advance(round(0.05 / dt))
+    rate_r, wall_r = _rate(fast, steps)
+    moved = float(np.abs(fast.state[[L.S_X, L.S_Y]] - batch.state[[L.S_X, L.S_Y]]).max())
+    yield (f"  all cores, robot.solver.pgs_tolerance={RELAXED_TOLERANCE:g} (not the spec's "
+           f"1e-7): {rate_r / 1e6:.1f} M robot-substeps/s; positions differ by at most "
+           f"{moved * 1e9:.1f} nm")
     numba.set_num_threads(1)
     try:
         one = _heading_batch(robot, 8)   # the same mix: one robot per heading, in turn

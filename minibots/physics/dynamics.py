@@ -312,6 +312,7 @@ def advance_robot(p, state, istate, rng, command, r, steps, diag, rec, col, rec_
     rec_left = rec_first
     rec_i = 0
     unloaded_since = state[S_UNLOADED, r]
+    quick = state[S_QUICK, r] != 0.0
 
     for _ in range(steps):
         # ---- 1. control tick: heading logic, noise, PI; cos/sin re-set from the angles
@@ -456,9 +457,13 @@ def advance_robot(p, state, istate, rng, command, r, steps, diag, rec, col, rec_
                 # The three contact updates from the same twist (a Jacobi sweep): if all
                 # are below tol / (1 + r)^2, the Gauss-Seidel sweep would stop at once (see
                 # params.jacobi_margin); keep this sweep instead of running it in sequence.
-                converged, new, change = jacobi_check(
-                    vx, vy, om, pax, pay, pbx, pby, pcx, pcy, rax, ray, rbx, rby, rcx, rcy,
-                    lim_a, lim_b, lim_c, inv_wa, inv_wb, inv_wc, tol2 * margin2)
+                # Tried only after a step that needed at most one sweep (else it rarely holds).
+                converged = False
+                if quick:
+                    converged, new, change = jacobi_check(
+                        vx, vy, om, pax, pay, pbx, pby, pcx, pcy, rax, ray, rbx, rby, rcx,
+                        rcy, lim_a, lim_b, lim_c, inv_wa, inv_wb, inv_wc, tol2 * margin2)
+                sweeps0 = n_sweeps
                 if converged:
                     n_sweeps += 1
                     n_jacobi += 1
@@ -481,6 +486,11 @@ def advance_robot(p, state, istate, rng, command, r, steps, diag, rec, col, rec_
                         break
                 if not converged:
                     n_cap += 1
+                quick = n_sweeps - sweeps0 <= 1
+            else:
+                quick = True
+        else:
+            quick = True
 
         # ---- 5. pose; body-frame acceleration for the next step's tilt terms
         x += vx * dt
@@ -532,6 +542,7 @@ def advance_robot(p, state, istate, rng, command, r, steps, diag, rec, col, rec_
     state[S_COS_E, r], state[S_SIN_E, r] = ce, se
     state[S_COS_PSI, r], state[S_SIN_PSI, r] = cps, sps
     state[S_UNLOADED, r] = unloaded_since
+    state[S_QUICK, r] = 1.0 if quick else 0.0
     istate[I_MODE, r] = mode
     istate[I_TICK, r] = tick
     istate[I_NOISE, r] = noise_left

@@ -30,12 +30,13 @@ S_NA, S_NB, S_NC = 26, 27, 28        # leg normal forces of the last step (N)
 # advanced between ticks by the rotation of each step's increment (no libm call per step)
 S_COS_D, S_SIN_D, S_COS_E, S_SIN_E, S_COS_PSI, S_SIN_PSI = 29, 30, 31, 32, 33, 34
 S_UNLOADED = 35                      # 1.0 if a leg unloaded since the last sample
-S_COUNT = 36
+S_QUICK = 36                         # 1.0 if the last friction solve took at most one sweep
+S_COUNT = 37
 
 STATE_NAMES = ("X", "Y", "psi", "VX", "VY", "omega", "theta_D", "theta_E", "omega_D",
                "omega_E", "I_D", "I_E", "V_D", "V_E", "eps_D", "eps_E", "ref_D", "ref_E",
                "a_x", "a_y", "P_Ax", "P_Ay", "P_Bx", "P_By", "P_Cx", "P_Cy", "N_A", "N_B",
-               "N_C", "cos_D", "sin_D", "cos_E", "sin_E", "cos_psi", "sin_psi", "unloaded")
+               "N_C", "cos_D", "sin_D", "cos_E", "sin_E", "cos_psi", "sin_psi", "unloaded", "quick")
 
 # ------------------------------------------------------------------ integer state rows
 I_MODE = 0        # heading logic: TRANSLATE or ROTATE

@@ -218,15 +218,17 @@ def step(s: dict, p: dict, command: np.ndarray, rng: np.ndarray) -> None:
             # Gauss-Seidel sweep would stop (params.jacobi_margin) replaces that sweep
             tol2 = (p["tol"] * max(lim)) * (p["tol"] * max(lim))
             bound2 = tol2 * (p["jacobi_margin"] * p["jacobi_margin"])
+            # (tried only after a step that needed at most one sweep)
             new = [_clip(P[k] - (V + Om * np.array([-levers[k][1], levers[k][0]])) * inv_w[k],
                          lim[k]) for k in range(3)]
             dP = [new[k] - P[k] for k in range(3)]
-            sweeps = int(p["max_sweeps"])
-            if max(d[0] * d[0] + d[1] * d[1] for d in dP) < bound2:
+            sweeps, used = int(p["max_sweeps"]), 0
+            if s["quick"] and max(d[0] * d[0] + d[1] * d[1] for d in dP) < bound2:
                 V = V + (dP[0] + dP[1] + dP[2]) * inv_mp
                 Om = Om + sum(_cross(levers[k], dP[k]) for k in range(3)) * inv_iz
-                P, sweeps = new, 0
+                P, sweeps, used = new, 0, 1
             for _sweep in range(sweeps):
+                used += 1
                 biggest = 0.0
                 for k in range(3):
                     u = V + Om * np.array([-levers[k][1], levers[k][0]])
@@ -238,6 +240,11 @@ def step(s: dict, p: dict, command: np.ndarray, rng: np.ndarray) -> None:
                     biggest = max(biggest, dP[0] * dP[0] + dP[1] * dP[1])
                 if biggest < tol2:
                     break
+            s["quick"] = 1.0 if used <= 1 else 0.0
+        else:
+            s["quick"] = 1.0
+    else:
+        s["quick"] = 1.0
 
     # 5. pose and the body-frame acceleration for the next step
     s["X"] += V[0] * dt
