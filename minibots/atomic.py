@@ -14,6 +14,20 @@ import tempfile
 from pathlib import Path
 from typing import Iterator
 
+from .errors import MinibotsError
+
+
+def check_writable(path: Path) -> None:
+    """Refuse a path whose nearest existing ancestor is not a writable directory (missing
+    parents are fine: writing creates them)."""
+    ancestor = Path(path).resolve().parent
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise MinibotsError(f"cannot create {path}: {ancestor} is not a directory")
+    if not os.access(ancestor, os.W_OK):
+        raise MinibotsError(f"cannot write {path}: {ancestor} is not writable")
+
 
 def _mode(base: int) -> int:
     """``base`` permissions minus the process umask."""

@@ -74,8 +74,9 @@ def train(
             rundir.start_run(out, state, overwrite)
         _set_threads(threads)
         cfg = state.config
-        with _ProgressBar(cfg.train.episodes, quiet) as progress:
-            result = run_training(cfg, progress=progress, resume=state,
+        with _Bar("training", quiet) as bar:
+            result = run_training(cfg, progress=None if bar is None else _training_note(bar),
+                                  resume=state,
                                   checkpoint=lambda r: rundir.write_checkpoint(out, r))
         if not result.interrupted:
             doc = rundir.finish_run(out, result)
@@ -432,6 +433,15 @@ def _rate(bar):
     return update
 
 
+def _training_note(bar):
+    """A training progress callback feeding a _Bar: episodes, rate, training success."""
+    def update(p):
+        rate = p.episodes_done / max(p.seconds, 1e-9)
+        bar(p.episodes_done, p.episodes_total,
+            f"{rate:,.0f} ep/s/run  train success {p.train_success_rate:.0%}")
+    return update
+
+
 class _Bar:
     """A rich progress bar; yields update(done, total, note) (None when quiet)."""
 
@@ -452,36 +462,6 @@ class _Bar:
 
         def update(done, total, note=""):
             self.bar.update(self.task, completed=done, total=total, note=note)
-        return update
-
-    def __exit__(self, *exc):
-        if not self.quiet:
-            self.bar.stop()
-        return False
-
-
-class _ProgressBar:
-    """A rich progress bar over training episodes (silent when quiet)."""
-
-    def __init__(self, total: int, quiet: bool):
-        self.total, self.quiet = total, quiet
-
-    def __enter__(self):
-        if self.quiet:
-            return None
-        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
-                                   TimeElapsedColumn, TimeRemainingColumn)
-
-        self.bar = Progress(TextColumn("training"), BarColumn(), MofNCompleteColumn(),
-                            TextColumn("{task.fields[rate]}"), TimeElapsedColumn(),
-                            TextColumn("ETA"), TimeRemainingColumn(), transient=False)
-        self.bar.start()
-        self.task = self.bar.add_task("train", total=self.total, rate="")
-
-        def update(p):
-            rate = p.episodes_done / max(p.seconds, 1e-9)
-            self.bar.update(self.task, completed=p.episodes_done,
-                            rate=f"{rate:,.0f} ep/s/run  train success {p.train_success_rate:.0%}")
         return update
 
     def __exit__(self, *exc):

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from . import seeding
-from .atomic import write_file
+from .atomic import check_writable, write_file
 from .config import Config, load_config
 from .errors import MinibotsError
 
@@ -411,13 +411,7 @@ def check_output(path: Path, option: str) -> None:
     path = Path(path)
     if path.is_dir():
         raise MinibotsError(f"{option} {path} is a directory; expected a file name")
-    ancestor = path.resolve().parent
-    while not ancestor.exists():
-        ancestor = ancestor.parent
-    if not ancestor.is_dir():
-        raise MinibotsError(f"cannot create {path}: {ancestor} is not a directory")
-    if not os.access(ancestor, os.W_OK):
-        raise MinibotsError(f"cannot write {path}: {ancestor} is not writable")
+    check_writable(path)
 
 
 def recording_arrays(ev: Evaluation) -> dict[str, np.ndarray]:

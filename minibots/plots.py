@@ -15,14 +15,13 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import warnings
 import zipfile
 from pathlib import Path
 
 import numpy as np
 
-from .atomic import atomic_file
+from .atomic import atomic_file, check_writable
 from .errors import MinibotsError
 from .evaluate import ALGORITHM_LABELS, RECORDING_FILE, RECORDING_VERSION
 
@@ -57,13 +56,7 @@ def check_image_path(out: Path) -> None:
                             f"{', '.join(FORMATS)}")
     if out.is_dir():
         raise MinibotsError(f"--out {out} is a directory; expected a file name")
-    ancestor = out.resolve().parent
-    while not ancestor.exists():
-        ancestor = ancestor.parent
-    if not ancestor.is_dir():
-        raise MinibotsError(f"cannot create {out}: {ancestor} is not a directory")
-    if not os.access(ancestor, os.W_OK):
-        raise MinibotsError(f"cannot write {out}: {ancestor} is not writable")
+    check_writable(out)
 
 
 def _new_figure(size: tuple[float, float]):

@@ -20,7 +20,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
 import platform
 import shutil
 import subprocess
@@ -29,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__, seeding
-from .atomic import atomic_dir, atomic_file, write_file
+from .atomic import atomic_dir, atomic_file, check_writable, write_file
 from .config import Config, dump_yaml, load_config
 from .errors import MinibotsError
 from .train import TrainResult
@@ -49,13 +48,7 @@ def check_destination(out: Path, overwrite: bool) -> None:
         raise MinibotsError(f"output directory {out} exists; pass --overwrite to replace it")
     if out.exists() and not out.is_dir():
         raise MinibotsError(f"output path {out} exists and is not a directory")
-    ancestor = out.resolve().parent
-    while not ancestor.exists():
-        ancestor = ancestor.parent
-    if not ancestor.is_dir():
-        raise MinibotsError(f"cannot create {out}: {ancestor} is not a directory")
-    if not os.access(ancestor, os.W_OK):
-        raise MinibotsError(f"cannot write to {ancestor}")
+    check_writable(out)
 
 
 def versions() -> dict:

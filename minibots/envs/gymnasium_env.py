@@ -12,7 +12,7 @@ from ..config import Config
 from ..errors import ConfigError
 from ..kernels.grid import N_ACTIONS
 from .game import Game, resolve_config
-from .render import frame
+from .render import Viewer, render_game
 
 
 class MiniBotGymEnv(gym.Env):
@@ -39,7 +39,7 @@ class MiniBotGymEnv(gym.Env):
         self.render_mode = render_mode
         self.observation_space = spaces.MultiDiscrete(self.game.observation_shape)
         self.action_space = spaces.Discrete(N_ACTIONS)
-        self._figure = None
+        self._viewer = Viewer()
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """New episode; ``options={"start": [x, y]}`` places the robot by hand."""
@@ -63,25 +63,7 @@ class MiniBotGymEnv(gym.Env):
 
     def render(self):
         """An RGB frame (rgb_array), or the frame drawn in a matplotlib window (human)."""
-        if self.render_mode is None:
-            return None
-        img = frame(self.game.world.cell, self.game.positions(), self.game.trails,
-                    self.game.board.parked)
-        if self.render_mode == "rgb_array":
-            return img
-        import matplotlib.pyplot as plt
-
-        if self._figure is None:
-            self._figure = plt.figure("minibots")
-            self._image = self._figure.gca().imshow(img)
-            self._figure.gca().set_axis_off()
-        self._image.set_data(img)
-        plt.pause(1 / self.metadata["render_fps"])
-        return None
+        return render_game(self.game, self.render_mode, self._viewer, self.metadata["render_fps"])
 
     def close(self):
-        if self._figure is not None:
-            import matplotlib.pyplot as plt
-
-            plt.close(self._figure)
-            self._figure = None
+        self._viewer.close()

@@ -12,7 +12,7 @@ from pettingzoo import ParallelEnv
 from ..config import Config
 from ..kernels.grid import N_ACTIONS
 from .game import Game, resolve_config
-from .render import frame
+from .render import Viewer, render_game
 
 
 class MiniBotsParallelEnv(ParallelEnv):
@@ -50,7 +50,7 @@ class MiniBotsParallelEnv(ParallelEnv):
         self.observation_spaces = obs
         self.action_spaces = {a: spaces.Discrete(N_ACTIONS) for a in self.possible_agents}
         self.np_random, _ = seeding.np_random()
-        self._figure = None
+        self._viewer = Viewer()
 
     def observation_space(self, agent: str) -> spaces.Space:
         return self.observation_spaces[agent]
@@ -104,25 +104,7 @@ class MiniBotsParallelEnv(ParallelEnv):
 
     def render(self):
         """An RGB frame (rgb_array), or the frame drawn in a matplotlib window (human)."""
-        if self.render_mode is None:
-            return None
-        img = frame(self.game.world.cell, self.game.positions(), self.game.trails,
-                    self.game.board.parked)
-        if self.render_mode == "rgb_array":
-            return img
-        import matplotlib.pyplot as plt
-
-        if self._figure is None:
-            self._figure = plt.figure("minibots")
-            self._image = self._figure.gca().imshow(img)
-            self._figure.gca().set_axis_off()
-        self._image.set_data(img)
-        plt.pause(1 / self.metadata["render_fps"])
-        return None
+        return render_game(self.game, self.render_mode, self._viewer, self.metadata["render_fps"])
 
     def close(self):
-        if self._figure is not None:
-            import matplotlib.pyplot as plt
-
-            plt.close(self._figure)
-            self._figure = None
+        self._viewer.close()

@@ -85,3 +85,38 @@ def frame(cell: np.ndarray, positions: np.ndarray, trails: list[list[tuple[int, 
         canvas.disc(x, y, BODY_RADIUS_CM, colour.astype(np.uint8),
                     rim=(colour * 0.5).astype(np.uint8))
     return canvas.img
+
+
+class Viewer:
+    """A matplotlib window showing frames (render_mode 'human'), opened on first use."""
+
+    def __init__(self):
+        self.figure = self.image = None
+
+    def show(self, img: np.ndarray, fps: float) -> None:
+        import matplotlib.pyplot as plt
+
+        if self.figure is None:
+            self.figure = plt.figure("minibots")
+            self.image = self.figure.gca().imshow(img)
+            self.figure.gca().set_axis_off()
+        self.image.set_data(img)
+        plt.pause(1 / fps)
+
+    def close(self) -> None:
+        if self.figure is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(self.figure)
+            self.figure = self.image = None
+
+
+def render_game(game, render_mode: str | None, viewer: Viewer, fps: float):
+    """An environment's render(): the frame (rgb_array), or None after showing it (human)."""
+    if render_mode is None:
+        return None
+    img = frame(game.world.cell, game.positions(), game.trails, game.board.parked)
+    if render_mode == "rgb_array":
+        return img
+    viewer.show(img, fps)
+    return None
