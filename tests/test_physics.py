@@ -365,6 +365,23 @@ def test_inactive_robots_are_left_alone():
     assert batch.diag[L.D_STEPS].tolist() == [3000, 0, 3000, 3000, 0, 3000, 3000]
 
 
+def test_reset_robots_start_again_from_rest():
+    """reset(mask) puts the chosen robots back at rest (noise off: then they retrace a
+    fresh robot bit for bit) and leaves the others alone."""
+    batch = RobotBatch(robot(), 3)
+    batch.set_pattern(refs_of("cw"))
+    batch.advance(20_000)
+    others = batch.state[:, 1:].copy()
+    batch.reset(np.array([True, False, False]))
+    assert np.array_equal(batch.state[:, 1:], others) and batch.diag[L.D_STEPS, 0] == 0
+    batch.active[1:] = False
+    batch.advance(15_000)
+    fresh = RobotBatch(robot(), 1)
+    fresh.set_pattern(refs_of("cw"))
+    fresh.advance(15_000)
+    assert np.array_equal(batch.state[:, 0], fresh.state[:, 0])
+
+
 # ------------------------------------------------------------------ parameters
 
 def test_robot_parameters_are_config_keys_with_the_spec_defaults():

@@ -11,6 +11,8 @@
     oracles.py    the reduced 1-DOF stick-slip models of section 2.9
     simulate.py   the ``minibots simulate`` driver: motion patterns / heading sequences
     output.py     the simulation directory (trajectory CSV, summary.json, table, figure)
+    figure.py     the Figure-3-like plot
+    bench.py      integration throughput (``minibots bench --physics-robots N``)
 
 Importing this package (or ``params``) loads no numba: the config imports ``params``.
 """

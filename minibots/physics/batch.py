@@ -72,10 +72,12 @@ class RobotBatch:
     def reset(self, mask: np.ndarray | None = None) -> None:
         """Robots (all, or where mask) at rest at the origin, psi = theta = 0, counters 0.
         Their noise streams continue (they are not reseeded)."""
-        sel = slice(None) if mask is None else np.asarray(mask, bool)
+        sel = np.arange(self.n) if mask is None else np.flatnonzero(np.asarray(mask, bool))
         self.state[:, sel] = 0.0
-        self.state[[L.S_COS_D, L.S_COS_E, L.S_COS_PSI], sel] = 1.0
-        self.state[[L.S_NA, L.S_NB, L.S_NC], sel] = static_loads(self.params)[:, None]
+        for row in (L.S_COS_D, L.S_COS_E, L.S_COS_PSI):
+            self.state[row, sel] = 1.0
+        for row, load in zip((L.S_NA, L.S_NB, L.S_NC), static_loads(self.params)):
+            self.state[row, sel] = load
         self.istate[:, sel] = 0
         self.istate[L.I_MODE, sel] = L.TRANSLATE
         self.diag[:, sel] = 0

@@ -77,7 +77,7 @@ def motion_table(result: SimResult) -> str:
             f"{'step um':>8} {'oracle':>8} {'unloaded':>9} {'dx um/dec':>16} {'dpsi deg/dec':>15}")
     lines = [head, "-" * len(head)]
     for row in result.cases:
-        step = row.get("step_per_cycle_um")
+        step = row.get("step_per_cycle_um") if row["speed_mm_s"] >= 1e-3 else None
         ref = row.get("oracle_value")
         dx = (f"{row['dx_um_mean']:8.1f} ± {row['dx_um_std']:<5.1f}" if row["decisions"]
               else "")
