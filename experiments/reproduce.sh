@@ -28,6 +28,9 @@ done
   --record 10 > /dev/null
 "$MB" evaluate "${t2[@]}" --out "$OUT/table2.csv" --markdown "$OUT/table2_paper.md" \
   --metrics paper --record 10 > /dev/null
+# The README's picture: a successful recorded test episode (else the first) of scenario f.
+"$MB" plot animate "$(cell table2 algorithm=double,scenario=f)" --episode first-success \
+  --out "$OUT/scenario_f.gif"
 # Figs 8/9 (learning curves), 6/10 (trajectories), 11 (nearest-neighbour distance).
 for s in c f; do
   "$MB" plot curves "$(cell table2 "algorithm=double,scenario=$s")" \

@@ -347,6 +347,37 @@ def plot_sweep(
     _plot(draw, csv_file, out, x, line, metrics)
 
 
+@plot_app.command("animate")
+def plot_animate(
+    run_dir: Path = typer.Argument(..., metavar="DIR", help="Run directory evaluated by "
+                                   "`minibots evaluate` (its test_episodes.npz)."),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Animation to write: "
+                                       ".gif, or .mp4 (needs ffmpeg)."),
+    episode: str = typer.Option("0", help="Recorded test episode: its index in --run, "
+                                "or first-success / first-failure (the first such of "
+                                "--run, else of the next runs, else episode 0)."),
+    run: int = typer.Option(0, "--run", "--run-index", help="Which run's episodes."),
+    motion: str = typer.Option("grid", help="How robots move between steps: grid (one "
+                               "lattice move per frame; the physics models come later)."),
+    frames: Optional[Path] = typer.Option(None, "--frames", help="Also (or instead) write "
+                                          "one PNG per frame into this directory."),
+    fps: float = typer.Option(5.0, help="Frames (steps) per second."),
+) -> None:
+    """Animate a recorded greedy test episode: robots, trails, states and rewards."""
+    from .animate import animate
+    from .errors import MinibotsError
+
+    try:
+        result = animate(run_dir, out, episode, run, motion, frames, fps)
+    except MinibotsError as exc:
+        _fail(str(exc))
+    if result.note:
+        typer.echo(f"note: {result.note}", err=True)
+    typer.echo(f"run {result.run}, episode {result.episode}, {result.frames} frames: "
+               f"{result.outcome}")
+    typer.echo("wrote " + ", ".join(map(str, result.paths)))
+
+
 @app.command()
 def simulate(
     config: Path = typer.Option(..., "--config", "-c",

@@ -429,7 +429,7 @@ def test_every_evaluate_and_plot_option_has_help_text():
     groups = [("evaluate", command.commands["evaluate"])]
     groups += [(f"plot {n}", c) for n, c in command.commands["plot"].commands.items()]
     assert {n for n, _ in groups} == {"evaluate", "plot curves", "plot trajectories",
-                                      "plot neighbours", "plot sweep"}
+                                      "plot neighbours", "plot sweep", "plot animate"}
     for name, cmd in groups:
         assert cmd.help, name
         for param in cmd.params:

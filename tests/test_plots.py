@@ -177,7 +177,7 @@ def test_plot_errors_write_nothing(runs, tmp_path):
 
 
 def test_plots_never_touch_the_kernels(runs, tmp_path):
-    """Drawing every figure imports neither numba nor minibots.kernels."""
+    """Drawing every figure and an animation imports neither numba nor minibots.kernels."""
     import subprocess
     import sys
 
@@ -191,6 +191,8 @@ plots.plot_curves([d, s], t / "c.png")
 plots.plot_trajectories(d, t / "t.png")
 plots.plot_neighbours([d], t / "n.png")
 plots.plot_sweep(Path({str(sweep)!r}), t / "s.png")
+from minibots import animate
+animate.animate(d, t / "a.gif", frames_dir=t / "a")
 print(sorted(m for m in sys.modules if m == "numba" or m.startswith("minibots.kernels")))
 """
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -198,3 +200,4 @@ print(sorted(m for m in sys.modules if m == "numba" or m.startswith("minibots.ke
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "[]"
     assert all((tmp_path / f"{n}.png").exists() for n in "ctns")
+    assert (tmp_path / "a.gif").exists() and (tmp_path / "a" / "frame_0000.png").exists()
