@@ -2,7 +2,9 @@
 
 Each is written under a temporary name beside its destination, flushed to disk, given
 the permissions a plain ``open`` would give (the umask) and renamed into place, so a
-killed process leaves either the old output or the new one, never a truncated one.
+killed process leaves either the old output or the new one, never a truncated one. A
+process killed mid-write can leave its hidden temporary (``.NAME.<random>.partial``);
+``remove_partials`` clears them when the directory is next written.
 """
 
 from __future__ import annotations
@@ -15,6 +17,18 @@ from pathlib import Path
 from typing import Iterator
 
 from .errors import MinibotsError
+
+
+PARTIAL = ".partial"
+
+
+def remove_partials(directory: Path) -> None:
+    """Delete the temporaries that killed writers left directly inside ``directory``."""
+    for path in Path(directory).glob(f".*{PARTIAL}*"):
+        if path.is_dir():
+            shutil.rmtree(path, ignore_errors=True)
+        else:
+            path.unlink(missing_ok=True)
 
 
 def check_writable(path: Path) -> None:
@@ -50,7 +64,7 @@ def atomic_file(path: Path, suffix: str = "") -> Iterator[Path]:
     path = Path(path)
     parent = path.resolve().parent
     parent.mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=parent)
+    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=PARTIAL + suffix, dir=parent)
     os.close(fd)
     tmp = Path(name)
     try:
@@ -79,7 +93,7 @@ def atomic_dir(out: Path) -> Iterator[Path]:
     out = Path(out)
     parent = out.resolve().parent
     parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=parent))
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=PARTIAL, dir=parent))
     try:
         yield tmp
         for path in tmp.rglob("*"):
@@ -89,7 +103,7 @@ def atomic_dir(out: Path) -> Iterator[Path]:
         os.chmod(tmp, _mode(0o777))
         old = None
         if out.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=parent))
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", suffix=PARTIAL, dir=parent))
             out.rename(old / out.name)
         tmp.rename(out)
         _fsync(parent)

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__, seeding
-from .atomic import atomic_dir, atomic_file, check_writable, write_file
+from .atomic import atomic_dir, atomic_file, check_writable, remove_partials, write_file
 from .config import Config, dump_yaml, load_config
 from .errors import MinibotsError
 from .train import TrainResult
@@ -216,6 +216,7 @@ def load_checkpoint(out: Path) -> TrainResult:
         raise MinibotsError(f"{path} is missing: the training stopped before its first "
                             f"checkpoint; start it again with --overwrite")
     config: Config = load_config(out / "config.yaml")
+    remove_partials(out)   # what a killed checkpoint write left behind
     try:
         with np.load(path) as data:
             saved = {key: data[key] for key in data.files}

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
-from .atomic import write_file
+from .atomic import remove_partials, write_file
 from .config import Config, ConfigError, dump_yaml, from_dict, read_yaml, set_keys
 from .errors import MinibotsError
 
@@ -359,6 +359,8 @@ def run_sweep(sweep: Sweep, out: Path, workers: int = 1, scheduler: str | None =
 
     out = Path(out)
     check_resume(out, sweep)
+    for where in (out, out / "cells", *(cell_dir(out, c) for c in sweep.cells)):
+        remove_partials(where)   # temporaries of a sweep killed mid-write
     write_file(out / "sweep.yaml", f"# profile: {sweep.profile}\n{sweep.text}")
     report = SweepReport()
     todo: list[Task] = []

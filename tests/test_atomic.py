@@ -52,3 +52,15 @@ def test_directory_replaced_whole_or_not_at_all(tmp_path):
         (tmp / "new.json").write_text("{}")
     assert listing(out) == ["new.json"]
     assert listing(tmp_path) == ["run"]
+
+
+def test_remove_partials_clears_only_killed_writers_temporaries(tmp_path):
+    from minibots.atomic import remove_partials
+
+    (tmp_path / ".curve.csv.x1y2.partial").write_text("half")
+    (tmp_path / ".run.z9.partial").mkdir()
+    (tmp_path / ".run.z9.partial" / "summary.json").write_text("{")
+    (tmp_path / ".keep").write_text("a user's file")
+    (tmp_path / "curve.csv").write_text("whole")
+    remove_partials(tmp_path)
+    assert listing(tmp_path) == [".keep", "curve.csv"]

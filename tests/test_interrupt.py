@@ -54,6 +54,11 @@ def no_leftovers(directory):
     return [p for p in Path(directory).rglob(".*")]
 
 
+def only_partials(directory):
+    """Hidden files a kill may leave are the writers' temporaries, never a real name."""
+    return all(p.name.endswith(".partial") for p in no_leftovers(directory))
+
+
 def wait_for(path, timeout=120):
     deadline = time.time() + timeout
     while not path.exists() and time.time() < deadline:
@@ -102,7 +107,7 @@ def test_kill_at_random_moments_then_resume(tmp_path, reference):
                     [data[k] for k in data.files]
             elif path.suffix == ".json":
                 json.loads(path.read_text())
-        assert not no_leftovers(tmp_path)
+        assert only_partials(tmp_path)
         if json.loads((out / "summary.json").read_text())["status"] == "complete":
             break
         stopped_midway += 1
@@ -115,6 +120,7 @@ def test_kill_at_random_moments_then_resume(tmp_path, reference):
         assert result.returncode == 0, result.stderr
     assert stopped_midway >= 2
     assert_same_results(out, reference)
+    assert not no_leftovers(out)    # the resume cleared any killed writer's temporary
 
 
 def test_resume_with_one_thread_matches(tmp_path, reference):
