@@ -151,3 +151,12 @@ def test_existing_out_needs_overwrite(tmp_path):
 def test_missing_config_file(tmp_path):
     code, _, stderr = invoke("--config", tmp_path / "nope.yaml", "--out", tmp_path / "o")
     assert code == 2 and "nope.yaml" in stderr and not (tmp_path / "o").exists()
+
+
+def test_bench_measures_the_physics_integration():
+    result = CliRunner().invoke(app, ["bench", "--no-training", "--physics-robots", "16"])
+    assert result.exit_code == 0, result.stderr
+    lines = result.stdout.splitlines()
+    assert "16 robots under heading control" in lines[0]
+    assert "all cores" in lines[2] and "M robot-substeps/s" in lines[2] and "robot-s/s" in lines[2]
+    assert "one thread" in lines[4] and "python twin" in lines[5] and "faster" in lines[5]

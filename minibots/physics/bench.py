@@ -3,10 +3,10 @@
 The workload is what training with the ``ode`` motion model will do: robots under the
 heading logic of section 4.3, each steering from psi = 0 to one of the eight headings
 (so most of them turn, some translate), speed noise on, at the configured dt. Reported:
-robot-substeps per second (one robot advanced by one integration step) on all cores and
-for one robot on one thread, robot-seconds simulated per second, and the speed-up over the
-plain-Python twin (``reference.py``) on the same workload. One more all-core line shows
-what a looser PGS tolerance would buy (and how little it moves the robots).
+robot-substeps per second (one robot advanced by one integration step) for N robots on
+all cores and for one turning robot on one thread, robot-seconds simulated per second,
+and the speed-up over the plain-Python twin (``reference.py``). One more all-core line
+shows what a looser PGS tolerance would buy (and how little it moves the robots).
 """
 
 from __future__ import annotations
@@ -74,14 +74,16 @@ def run_physics_bench(robot: Robot | None = None, robots: int = 1000, seconds: f
            f"{moved * 1e9:.1f} nm")
     numba.set_num_threads(1)
     try:
-        one = _heading_batch(robot, 8)   # the same mix: one robot per heading, in turn
+        one = _heading_batch(robot, 3)   # robot 2 turns towards 90 degrees the whole time
+        one.active[:2] = False
         one.advance(round(0.05 / dt))
         single_steps = max(1, round(single_seconds / dt))
         rate1, wall1 = _rate(one, single_steps)
+        rate1 /= 3                       # two of the three robots were inactive
     finally:
         numba.set_num_threads(threads)
     yield (f"  one thread: {rate1 / 1e6:7.1f} M robot-substeps/s, {rate1 * dt:8.1f} robot-s/s "
-           f"(8 robots x {single_steps * dt:g} s in {wall1:.1f} s)")
+           f"(1 robot turning to 90 deg, {single_steps * dt:g} s in {wall1:.2f} s)")
     if twin_steps:
         twin = _heading_batch(robot, 3)      # robot 2 turns towards 90 degrees
         twin.advance(round(0.05 / dt))
