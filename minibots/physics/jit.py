@@ -18,8 +18,6 @@ from pathlib import Path
 
 import numba
 
-from .. import kernels as _kernels  # noqa: F401  (imports options.py and rng.py's folder)
-
 _HERE = Path(__file__).resolve().parent
 _KERNELS = _HERE.parent / "kernels"
 
