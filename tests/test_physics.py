@@ -328,11 +328,17 @@ def _noisy_batch(seed: int) -> RobotBatch:
     return batch
 
 
-def test_results_do_not_depend_on_the_thread_count_or_chunking():
+def test_results_do_not_depend_on_the_thread_count_or_chunking(monkeypatch):
+    from minibots.physics import batch as batch_module
+
     threads = numba.get_num_threads()
     out = []
     try:
-        for n_threads, chunks in ((1, [20_000]), (max(2, threads), [7_001, 12_999])):
+        # parallel kernel on one thread, on all threads in two chunks, the serial kernel
+        for n_threads, chunks, parallel_from in ((1, [20_000], 0),
+                                                 (max(2, threads), [7_001, 12_999], 0),
+                                                 (threads, [20_000], 10 ** 12)):
+            monkeypatch.setattr(batch_module, "PARALLEL_MIN_SUBSTEPS", parallel_from)
             numba.set_num_threads(min(n_threads, numba.config.NUMBA_NUM_THREADS))
             batch = _noisy_batch(3)
             for steps in chunks:
@@ -341,8 +347,9 @@ def test_results_do_not_depend_on_the_thread_count_or_chunking():
                         batch.diag.copy()))
     finally:
         numba.set_num_threads(threads)
-    for a, b in zip(*out):
-        assert np.array_equal(a, b)
+    for run in out[1:]:
+        for a, b in zip(out[0], run):
+            assert np.array_equal(a, b)
 
 
 def test_seeds_decide_the_noise():
@@ -431,5 +438,5 @@ def test_physics_kernels_are_cached_under_a_key_of_their_sources():
     assert imported <= {p.stem for p in jit.KERNEL_SOURCES if p.parent.name == "kernels"}
     assert jit.source_key() in jit.CACHE_DIR.name
     RobotBatch(robot(), 1).advance(1)
-    assert any(jit.CACHE_DIR.rglob("dynamics.advance-*.nbi"))
-    assert dynamics.advance.stats.cache_hits or dynamics.advance.stats.cache_misses
+    assert any(jit.CACHE_DIR.rglob("dynamics.advance_robot-*.nbi"))
+    assert dynamics.advance_serial.stats.cache_hits or dynamics.advance_serial.stats.cache_misses

@@ -24,6 +24,10 @@ from .params import Robot, pack
 # (s_D, s_E) of the motion primitives, section 4.2 (ENG15 Fig. 4): ref_i = s_i omega
 PATTERNS = {"fwd": (1, -1), "back": (-1, 1), "cw": (1, 1), "ccw": (-1, -1),
             "D+": (1, 0), "D-": (-1, 0), "E+": (0, 1), "E-": (0, -1), "stop": (0, 0)}
+# Smaller calls run on the calling thread: a parallel launch costs microseconds on an idle
+# machine but milliseconds when another process holds the other cores. Results are the
+# same either way (every robot is integrated on its own).
+PARALLEL_MIN_SUBSTEPS = 200_000
 NOISE_PURPOSE = 3  # seeding purpose of the speed-noise streams (0-2 are training's)
 
 
@@ -109,7 +113,7 @@ class RobotBatch:
         (n,): robot r goes to column rec_cols[r] (-1: not recorded). Samples are taken after
         step rec_first (default rec_every) and then every rec_every steps.
         """
-        from .dynamics import advance
+        from .dynamics import advance, advance_serial
 
         steps = int(steps)
         if steps < 0:
@@ -129,8 +133,11 @@ class RobotBatch:
             rec_cols = np.ascontiguousarray(rec_cols, np.int64)
             if rec_cols.shape != (self.n,) or rec_cols.max(initial=-1) >= rec.shape[2]:
                 raise ValueError("rec_cols must map each robot to a column of rec or -1")
-        advance(self.params, self.state, self.istate, self.rng, self.command, self.active,
-                steps, self.diag, rec, rec_cols, int(rec_first), int(rec_every))
+        active = int(np.count_nonzero(self.active))
+        kernel = advance if active > 1 and active * steps >= PARALLEL_MIN_SUBSTEPS else (
+            advance_serial)
+        kernel(self.params, self.state, self.istate, self.rng, self.command, self.active,
+               steps, self.diag, rec, rec_cols, int(rec_first), int(rec_every))
 
     def field(self, row: int) -> np.ndarray:
         """A copy of one state row (e.g. layout.S_X) for every robot."""

@@ -555,6 +555,17 @@ def advance_robot(p, state, istate, rng, command, r, steps, diag, rec, col, rec_
     diag[D_JACOBI, r] += n_jacobi
 
 
+@physics_jit(**JIT)
+def advance_serial(p, state, istate, rng, command, active, steps, diag, rec, rec_col,
+                   rec_first, rec_every):
+    """``advance`` on the calling thread (small batches: a parallel launch can cost more
+    than the work, milliseconds when the other cores are busy)."""
+    for r in range(state.shape[1]):
+        if active[r]:
+            advance_robot(p, state, istate, rng, command, r, steps, diag, rec, rec_col[r],
+                          rec_first, rec_every)
+
+
 @physics_jit(**PARALLEL_JIT)
 def advance(p, state, istate, rng, command, active, steps, diag, rec, rec_col, rec_first,
             rec_every):
