@@ -28,6 +28,7 @@ train:  # Learning budget, rates and the training-side reading switches.
   max_steps: 200  # joint steps before an episode is truncated
   truncation: fail  # fail: reaching max_steps gives every moving robot -L and a terminal update
   discount: per_step  # per_cm discounts the bootstrap by gamma^(step length)
+  parallel_episodes: 16  # motion.model surrogate / ode: episodes of a run stepped in lockstep (one batched physics call advances every robot of all of them; the Q updates are applied in a fixed order, so results do not depend on the thread count)
   checkpoint_every_s: 300.0  # seconds of wall time between checkpoints of `minibots train` (tables, generator states, curve; 0: only on Ctrl-C / SIGTERM); results do not depend on it
   epsilon:  # Epsilon-greedy schedule: start * decay^(episode // every), 0 after the explore share.
     start: 0.9  # initial exploration rate
@@ -85,3 +86,11 @@ robot:  # Vibration-motor mini-robot: body, legs, eccentrics (physics.md section
     pgs_max_sweeps: 40  # projected Gauss-Seidel sweep cap per step
     pgs_tolerance: 1.0e-07  # PGS stops when max |dP| < tolerance * max_k mu_k N_k dt
     stick_test: true  # before PGS, try the exact all-legs-stick solution (the least change of the warm-start impulses that stops the body, kept if every impulse lies in its friction disk); the velocities are the same, it only saves sweeps
+motion:  # What an action does (physics.md section 8): a lattice move, or one decision period.
+  model: grid  # grid: one lattice point in the heading; ode: hold the heading for one decision while the robot: dynamics are integrated; surrogate: per-decision motion drawn from motion.calibration with the heading logic kept exactly
+  decision_s: null  # decision period of surrogate / ode in s (null: robot.control.decision_s)
+  check_s: 0.01  # interval of the failure, collision and goal checks inside a decision (s); an integer multiple of robot.solver.dt_s dividing the decision period
+  max_decisions: 2000  # decisions before a surrogate / ode episode is truncated (train.max_steps is the grid limit; a lattice cell takes 3-4 decisions, a 45 degree turn about 4)
+  board_margin_cm: 0.1  # off board when a centre leaves [-margin, board_cm + margin]: robots start on the board's edge and their centre wobbles by microns while they turn in place
+  initial_heading: random  # each robot's heading psi at the start of an episode: random (uniform) or degrees
+  calibration: null  # surrogate: per-decision statistics written by `minibots calibrate` (null: the file shipped for the default robot, minibots/motion/calibration_default.yaml)

@@ -166,7 +166,15 @@ def evaluate(
     out: Path = typer.Option(..., "--out", "-o", help="Table 2 CSV to write: one row per "
                              "run directory, both readings of success and path, rates in %, "
                              "paths in cm (path_steps in moves), mean and std over runs."),
-    episodes: int = typer.Option(1000, help="Greedy test episodes per run."),
+    episodes: Optional[int] = typer.Option(None, help="Greedy test episodes per run "
+                                           "(default 1000 on grid, 100 on surrogate / ode)."),
+    motion: str = typer.Option("grid", help="Motion model of the test: grid, surrogate or "
+                               "ode (a policy trained on grid tested on the real dynamics; "
+                               "ode costs about 0.1 s of CPU per robot and decision)."),
+    set_: Optional[list[str]] = typer.Option(None, "--set", help="Override a robot.* or "
+                                             "motion.* key of the runs' configs for the "
+                                             "test, e.g. --set robot.solver.dt_s=5e-5. "
+                                             "Repeatable."),
     seed: Optional[int] = typer.Option(None, help="Master seed of the test episodes "
                                        "(default: each run's eval.seed, else train.seed, "
                                        "which replays the training's final test)."),
@@ -177,12 +185,15 @@ def evaluate(
     metrics: str = typer.Option("strict", help="Reading the printed table shows: strict "
                                 "(success rate, path in cm) or paper (no-failure rate, path "
                                 "in moves); the CSV has both."),
-    record: int = typer.Option(10, help="Test episodes per run whose paths are saved, with "
-                               "the nearest-robot distances of all successful ones, to "
-                               "DIR/test_episodes.npz for `minibots plot trajectories` and "
-                               "`plot neighbours` (0: write nothing into the run "
-                               "directories)."),
+    record: Optional[int] = typer.Option(None, help="Test episodes per run whose paths are "
+                                         "saved, with the nearest-robot distances of all "
+                                         "successful ones, to DIR/test_episodes.npz for "
+                                         "`minibots plot trajectories` and `plot "
+                                         "neighbours` (default 10 on grid; 0: write nothing "
+                                         "into the run directories; grid only)."),
     threads: int = typer.Option(0, help="Numba threads (0 = all cores)."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar (surrogate / "
+                               "ode)."),
 ) -> None:
     """Test trained tables greedily and write the paper's Table 2 as CSV (and print it)."""
     from . import evaluate as ev
@@ -200,10 +211,23 @@ def evaluate(
         for path, option in outputs:
             ev.check_output(path, option)
         _set_threads(threads)
-        results = ev.evaluate(run, episodes, seed, record)
+        physical = motion != "grid"
+        if episodes is None:
+            episodes = 100 if physical else 1000
+        if record is None:
+            record = 0 if physical else 10
+        with _Bar("test episodes", quiet or not physical) as bar:
+            results = ev.evaluate(run, episodes, seed, record, motion, set_ or [],
+                                  progress=bar)
         rows = [ev.table_row(r) for r in results]
         text = ev.report(rows, metrics)
-        write_file(out, ev.csv_text(rows))
+        if physical:
+            text += "".join(f"{r['scenario']} on {motion}: time to goal "
+                            f"{r['time_to_goal_s_mean']:.1f} ± {r['time_to_goal_s_std']:.1f} s, "
+                            f"{r['decisions_mean']:.1f} ± {r['decisions_std']:.1f} decisions "
+                            f"(successful episodes)\n" for r in rows)
+        write_file(out, ev.csv_text(rows, ev.MOTION_TABLE_COLUMNS if physical
+                                    else ev.TABLE_COLUMNS))
         if per_run is not None:
             write_file(per_run, ev.csv_text([p for r in results for p in ev.per_run_rows(r)],
                                             ev.PER_RUN_COLUMNS))

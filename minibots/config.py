@@ -93,6 +93,11 @@ class Train:
         default="fail")
     discount: Literal["per_step", "per_cm"] = _doc(
         "per_cm discounts the bootstrap by gamma^(step length)", default="per_step")
+    parallel_episodes: int = _doc(
+        "motion.model surrogate / ode: episodes of a run stepped in lockstep (one batched "
+        "physics call advances every robot of all of them; the Q updates are applied in a "
+        "fixed order, so results do not depend on the thread count)", "positive",
+        default=16)
     checkpoint_every_s: float = _doc(
         "seconds of wall time between checkpoints of `minibots train` (tables, generator "
         "states, curve; 0: only on Ctrl-C / SIGTERM); results do not depend on it",
@@ -126,6 +131,45 @@ class Eval:
 
 
 @dataclass(frozen=True)
+class Motion:
+    """What an action does (physics.md section 8): a lattice move, or one decision period."""
+
+    model: Literal["grid", "surrogate", "ode"] = _doc(
+        "grid: one lattice point in the heading; ode: hold the heading for one decision "
+        "while the robot: dynamics are integrated; surrogate: per-decision motion drawn "
+        "from motion.calibration with the heading logic kept exactly", default="grid")
+    decision_s: float | None = _doc(
+        "decision period of surrogate / ode in s (null: robot.control.decision_s)",
+        "positive", default=None)
+    check_s: float = _doc(
+        "interval of the failure, collision and goal checks inside a decision (s); an "
+        "integer multiple of robot.solver.dt_s dividing the decision period", "positive",
+        default=0.01)
+    max_decisions: int = _doc(
+        "decisions before a surrogate / ode episode is truncated (train.max_steps is the "
+        "grid limit; a lattice cell takes 3-4 decisions, a 45 degree turn about 4)",
+        "positive", default=2000)
+    board_margin_cm: float = _doc(
+        "off board when a centre leaves [-margin, board_cm + margin]: robots start on the "
+        "board's edge and their centre wobbles by microns while they turn in place",
+        "non_negative", default=0.1)
+    initial_heading: Any = _doc(
+        "each robot's heading psi at the start of an episode: random (uniform) or degrees",
+        default="random")
+    calibration: str | None = _doc(
+        "surrogate: per-decision statistics written by `minibots calibrate` (null: the "
+        "file shipped for the default robot, minibots/motion/calibration_default.yaml)",
+        default=None)
+
+    def __post_init__(self):
+        h = self.initial_heading
+        if h != "random" and (isinstance(h, bool) or not isinstance(h, (int, float))
+                              or not math.isfinite(h)):
+            raise ConfigError(f"motion.initial_heading = {h!r}: expected random or a "
+                              f"heading in degrees")
+
+
+@dataclass(frozen=True)
 class Config:
     """Everything one training needs; `config.yaml` in a run directory is this, resolved."""
 
@@ -140,6 +184,30 @@ class Config:
     env: Env = field(default_factory=Env)
     eval: Eval = field(default_factory=Eval)
     robot: Robot = field(default_factory=Robot)
+    motion: Motion = field(default_factory=Motion)
+
+    def __post_init__(self):
+        check_motion(self)
+
+
+def decision_seconds(config: Config) -> float:
+    """The decision period of the surrogate / ode motion models (s)."""
+    m = config.motion
+    return config.robot.control.decision_s if m.decision_s is None else m.decision_s
+
+
+def check_motion(config: Config) -> None:
+    """Cross-key checks of the motion: section against the robot's time steps."""
+    m, dt = config.motion, config.robot.solver.dt_s
+    n = round(m.check_s / dt)
+    if n < 1 or abs(n * dt - m.check_s) > 1e-9 * m.check_s:
+        raise ConfigError(f"motion.check_s = {m.check_s!r}: expected an integer multiple "
+                          f"(>= 1) of robot.solver.dt_s = {dt!r}")
+    decision = decision_seconds(config)
+    k = round(decision / m.check_s)
+    if k < 1 or abs(k * m.check_s - decision) > 1e-9 * decision:
+        raise ConfigError(f"motion.check_s = {m.check_s!r}: expected to divide the decision "
+                          f"period {decision!r} s into whole intervals")
 
 
 # ---------------------------------------------------------------------------- loading

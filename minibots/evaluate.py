@@ -59,6 +59,11 @@ READINGS = ("reward.step_cost", "train.truncation", "env.move_order", "reward.gr
 TABLE_COLUMNS = ("scenario", "algorithm", "runs", "test_episodes", "test_seed",
                  *(f"{stem}_{s}" for stem, _ in MEASURES.values() for s in ("mean", "std")),
                  "runs_with_success", "k", "c", "train_episodes")
+# Physical motion models (--motion surrogate / ode): over successful episodes, the mean
+# over robots of the time to reach the goal (s), and the decisions the episode took.
+MOTION_MEASURES = ("time_to_goal_s", "decisions")
+MOTION_TABLE_COLUMNS = TABLE_COLUMNS + ("motion",) + tuple(
+    f"{key}_{s}" for key in MOTION_MEASURES for s in ("mean", "std"))
 PER_RUN_COLUMNS = ("scenario", "algorithm", "run", "test_seed", "run_seed", "test_episodes",
                    *(f"{stem}" for stem, _ in MEASURES.values()), "k", "c", "train_episodes")
 METRICS = {  # --metrics: which reading of success and path the Table 2 view shows
@@ -93,6 +98,7 @@ class Evaluation:
     episodes: int
     rows: list[dict]             # per run, rates as fractions (train.stats_to_rows)
     recording: object = None     # trajectories.Recording, if recorded
+    motion: str = "grid"         # the motion model the tables were tested under
 
 
 # ---------------------------------------------------------------- loading
@@ -197,10 +203,27 @@ def master_test_seed(config: Config, seed: int | None = None) -> int:
     return config.train.seed if config.eval.seed is None else config.eval.seed
 
 
+def motion_config(config: Config, overrides: list[str] | None) -> Config:
+    """A run's config with ``--set`` overrides of its robot: and motion: sections (and
+    train.parallel_episodes): how a trained policy is tested, not what it learned."""
+    from .config import apply_overrides, from_dict, to_dict
+
+    if not overrides:
+        return config
+    for text in overrides:
+        key = text.partition("=")[0].strip()
+        if not (key.startswith(("robot.", "motion.")) or key == "train.parallel_episodes"):
+            raise MinibotsError(f"--set {key}: evaluate may change only robot.*, motion.* "
+                                f"and train.parallel_episodes (the rest is the trained run's)")
+    return from_dict(apply_overrides(to_dict(config), overrides))
+
+
 def evaluate_run(run: LoadedRun, episodes: int, seed: int | None = None,
-                 record: int = 0) -> Evaluation:
+                 record: int = 0, motion: str = "grid", progress=None) -> Evaluation:
     """Greedy test of every run of a loaded run directory on ``episodes`` episodes; with
-    ``record`` > 0 the same episodes are replayed and the first ``record`` per run kept."""
+    ``record`` > 0 the same episodes are replayed and the first ``record`` per run kept.
+    ``motion`` surrogate / ode tests under that motion model (run.config's robot: and
+    motion: sections; no recording), ``progress(done, total)`` after every decision."""
     from .kernels.learning import STAT_COLUMNS
     from .train import evaluate_tables
     from .world import build_rules, build_world_for
@@ -214,6 +237,13 @@ def evaluate_run(run: LoadedRun, episodes: int, seed: int | None = None,
     master = master_test_seed(config, seed)
     runs = run.q.shape[0]
     rng = seeding.states(master, runs, seeding.TEST)
+    if motion != "grid":
+        from .motion.lockstep import evaluate_motion
+
+        if record:
+            raise MinibotsError(f"--record = {record}: recording is for --motion grid only")
+        rows = evaluate_motion(run.q, config, motion, episodes, rng.copy(), master, progress)
+        return Evaluation(run=run, seed=master, episodes=episodes, rows=rows, motion=motion)
     rows = evaluate_tables(run.q, world, rules, episodes, rng.copy())
     recording = None
     if record:
@@ -262,12 +292,24 @@ def _settings(config: Config) -> dict:
             **{key: _reading_value(_reading(config, key)) for key in READINGS}}
 
 
+def _motion_aggregate(ev: Evaluation) -> dict:
+    """motion and the mean / std over runs of time to goal and decisions (physical models)."""
+    if ev.motion == "grid":
+        return {}
+    out = {"motion": ev.motion}
+    for key in MOTION_MEASURES:
+        values = _finite(row[key] for row in ev.rows)
+        out[f"{key}_mean"] = float(np.mean(values)) if values else math.nan
+        out[f"{key}_std"] = float(np.std(values)) if values else math.nan
+    return out
+
+
 def table_row(ev: Evaluation) -> dict:
     """The Table 2 CSV row of one run directory (every reading switch included)."""
     c = ev.run.config
     return {"scenario": c.scenario.name, "algorithm": c.algorithm, "runs": len(ev.rows),
             "test_episodes": ev.episodes, "test_seed": ev.seed, **aggregate(ev.rows),
-            **_settings(c), "run_dir": str(ev.run.path)}
+            **_motion_aggregate(ev), **_settings(c), "run_dir": str(ev.run.path)}
 
 
 def per_run_rows(ev: Evaluation) -> list[dict]:
@@ -455,9 +497,16 @@ def write_recording(ev: Evaluation) -> Path:
 
 
 def evaluate(run_dirs: list[Path], episodes: int = 1000, seed: int | None = None,
-             record: int = 0) -> list[Evaluation]:
+             record: int = 0, motion: str = "grid", overrides: list[str] | None = None,
+             progress=None) -> list[Evaluation]:
     """Check every run directory first (so a bad one fails before any test), then load
-    and test each in turn; the results keep no tables."""
+    and test each in turn; the results keep no tables. ``motion`` and ``overrides`` (of
+    robot.* / motion.* keys) as in evaluate_run / motion_config; progress(done, total)
+    counts the test episodes of all directories."""
+    from .motion.lockstep import PHYSICAL_MODELS
+
+    if motion not in ("grid",) + PHYSICAL_MODELS:
+        raise MinibotsError(f"--motion = {motion!r}: expected grid, surrogate or ode")
     if not run_dirs:
         raise MinibotsError("no run directory given: pass --run DIR (repeatable)")
     seen = set()
@@ -474,13 +523,18 @@ def evaluate(run_dirs: list[Path], episodes: int = 1000, seed: int | None = None
         raise MinibotsError(f"--seed = {seed}: expected an integer >= 0")
     for d in run_dirs:  # check them all; keep one directory's tables in memory at a time
         run = load_run(d)
+        motion_config(run.config, overrides)
         if record and not os.access(run.path, os.W_OK):
             raise MinibotsError(f"cannot write {run.path / RECORDING_FILE}: {run.path} "
                                 f"is not writable (pass --record 0 to skip recording)")
         del run
     results = []
-    for d in run_dirs:
-        result = evaluate_run(load_run(d), episodes, seed, record)
+    for k, d in enumerate(run_dirs):
+        run = load_run(d)
+        run.config = motion_config(run.config, overrides)
+        note = None if progress is None else (
+            lambda done, total, k=k: progress(k * total + done, len(run_dirs) * total))
+        result = evaluate_run(run, episodes, seed, record, motion, note)
         result.run.q = None  # the tables are no longer needed
         results.append(result)
     return results

@@ -105,7 +105,7 @@ def test_config_resolves_every_override(empty_config):
                  "train.truncation=bootstrap", "env.move_order=sequential",
                  "reward.gradient=old", "env.goal_obstacles=false",
                  "env.parked_obstacles=false", "train.discount=per_cm",
-                 "train.checkpoint_every_s=60"]
+                 "train.checkpoint_every_s=60", "train.parallel_episodes=4"]
     proc = run_cli("config", "--config", empty_config, *sets(overrides))
     assert proc.returncode == 0, proc.stderr
     got = yaml.safe_load(proc.stdout)
@@ -115,7 +115,7 @@ def test_config_resolves_every_override(empty_config):
                              "gradient": "old"}
     assert got["train"] == {"episodes": 1000, "runs": 3, "seed": 9, "gamma": 0.9, "eta": 0.2,
                             "max_steps": 60, "truncation": "bootstrap", "discount": "per_cm",
-                            "checkpoint_every_s": 60.0, "epsilon": {"start": 0.7, "decay": 0.99, "every": 5,
+                            "parallel_episodes": 4, "checkpoint_every_s": 60.0, "epsilon": {"start": 0.7, "decay": 0.99, "every": 5,
                                         "explore_fraction": 0.5}}
     assert got["env"] == {"move_order": "sequential", "goal_obstacles": False,
                           "parked_obstacles": False}

@@ -1,0 +1,9 @@
+"""The physical motion models of the navigation task (physics.md section 8).
+
+``grid`` is the paper's lattice move and runs in ``minibots.kernels``; ``ode`` holds each
+commanded heading for one decision period while ``minibots.physics`` integrates the robots;
+``surrogate`` draws each decision's motion from statistics calibrated on ``ode``. The two
+physical models share one episode logic (``kernels``: continuous poses, checks inside a
+decision, the method's rewards and Q updates) and one driver (``lockstep``) that steps many
+episodes at once, so one batched physics call advances every robot of all of them.
+"""

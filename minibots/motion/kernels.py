@@ -1,0 +1,359 @@
+"""Numba only: the navigation rules on continuous poses (physics.md section 8).
+
+Many episodes are stepped in lockstep: runs r (each with its own tables q[r] and generator
+rng[r]) times slots p (episodes of one run played at once) times robots i, every per-robot
+array shaped (runs, slots, robots). One decision is three calls:
+
+1. ``begin_decisions``: idle slots start their run's next episode (lattice start draws of
+   ``grid.draw_starts``, the initial headings), then every moving robot picks its action
+   (``learning.choose_action``); ``moving`` is the motion model's activity mask.
+2. After every check interval of the motion model, ``check_decisions``: failures and
+   arrivals at the current poses. A robot whose nearest lattice point is its goal stops
+   there; a failure stops the whole episode's robots (the decision is cut short).
+3. ``end_decisions``: distances, gradient signs, rewards and states of the decision, the
+   Q updates, and the bookkeeping of episodes that ended.
+
+The rules are the grid's (method.md section 4, ``kernels.grid``) with centres in cm instead
+of lattice points: the state uses the nearest lattice point, d_i, g_i and dist_ij the
+continuous centre distances; collision is centres within the body diameter; zone and goals
+go by the nearest lattice point; off board is the centre leaving [0, board_cm] (by more than
+motion.board_margin_cm, the wobble of a robot turning on the edge). Every
+decision counts as one step (step length 1: ``reward.step_cost`` and ``train.discount``
+per_cm act as per_step). Random draws, per run in slot order: the start draws and initial
+headings of the slots that start, then each moving robot's action, then (learning) each
+robot's update, so results do not depend on thread counts or on the motion model's
+batching. All three kernels are serial: one decision of every episode costs microseconds
+here against milliseconds of physics.
+"""
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from ..kernels.grid import (COLLISION, IN_ZONE, OFF_BOARD, ON_OTHER_GOAL, OTHER_GOAL, OWN_GOAL,
+                            STEP_LIMIT, ZONE, _counts, draw_starts, encode_state, epsilon_at)
+from ..kernels.learning import STAT_COLUMNS, choose_action, update
+from ..kernels.options import INLINE_JIT, JIT
+from ..kernels.rng import uniform
+
+# Per-run statistics: learning.STAT_COLUMNS, then these sums over successful episodes.
+MOTION_STAT_COLUMNS = STAT_COLUMNS + ("time_s_sum", "decisions_sum")
+_SUCCESS, _NO_FAILURE, _TRUNCATED, _CAUSE0 = 1, 2, 3, 4
+_PATH_CM, _PATH_STEPS, _START_FAILED = 9, 10, 11
+_TIME_S, _DECISIONS = 12, 13
+HEADING_RAD = math.pi / 4.0   # action a commands the world heading a * 45 degrees
+
+
+class Geometry(NamedTuple):
+    """Scalars of the continuous rules and of the decision timing."""
+
+    board_lo: float        # off board when a centre leaves [board_lo, board_hi] (cm)
+    board_hi: float
+    diagonal_cm: float     # D of the proximity term, board_cm * sqrt(2)
+    decision_s: float      # one decision period (s)
+    check_s: float         # interval of the checks inside a decision (s)
+    random_heading: bool   # initial headings uniform, else heading_rad
+    heading_rad: float
+
+
+class Slots(NamedTuple):
+    """Episode state of every (run, slot): per-slot arrays (runs, slots), per-robot arrays
+    (runs, slots, robots); positions in cm, headings in rad."""
+
+    live: np.ndarray       # bool: an episode is being played in this slot
+    fresh: np.ndarray      # bool per robot: started this decision (the mover must reset it)
+    episode: np.ndarray    # int64: the run's episode index played here (its epsilon)
+    t: np.ndarray          # int64: decisions taken in this episode
+    flags: np.ndarray      # int64: failure flags of the episode so far
+    xi: np.ndarray         # int64 per robot: start lattice point (draw_starts scratch)
+    yi: np.ndarray
+    x: np.ndarray          # float64 per robot: centre (cm) at the last check
+    y: np.ndarray
+    psi0: np.ndarray       # float64 per robot: initial heading of a fresh robot (rad)
+    chi: np.ndarray        # float64 per robot: commanded heading of this decision (rad)
+    parked: np.ndarray     # bool per robot: on its goal since an earlier decision
+    d2: np.ndarray         # float64 per robot: squared distance to the nearest counted robot
+    d2_new: np.ndarray
+    g: np.ndarray          # int64 per robot: gradient sign of the current state
+    state: np.ndarray      # int64 per robot: tabular state index
+    action: np.ndarray     # int64 per robot
+    fail: np.ndarray       # int64 per robot: failure flags of this decision
+    arrived: np.ndarray    # bool per robot: reached its goal in this decision
+    path_cm: np.ndarray    # float64 per robot: distance travelled in this episode
+    decisions: np.ndarray  # int64 per robot: decisions it moved in
+    arrive_s: np.ndarray   # float64 per robot: time it reached its goal (s)
+    started: np.ndarray    # int64 (runs,): episodes started so far (the next episode index)
+
+
+def make_slots(runs: int, slots: int, robots: int, first_episode: int = 0) -> Slots:
+    """Zeroed lockstep state; no episode live; the next episode of every run first_episode."""
+    shape, per_robot = (runs, slots), (runs, slots, robots)
+
+    def z(shp, dtype=np.float64):
+        return np.zeros(shp, dtype)
+    return Slots(
+        live=z(shape, np.bool_), fresh=z(per_robot, np.bool_), episode=z(shape, np.int64),
+        t=z(shape, np.int64), flags=z(shape, np.int64), xi=z(per_robot, np.int64),
+        yi=z(per_robot, np.int64), x=z(per_robot), y=z(per_robot), psi0=z(per_robot),
+        chi=z(per_robot), parked=z(per_robot, np.bool_), d2=z(per_robot), d2_new=z(per_robot),
+        g=z(per_robot, np.int64), state=z(per_robot, np.int64),
+        action=z(per_robot, np.int64), fail=z(per_robot, np.int64),
+        arrived=z(per_robot, np.bool_), path_cm=z(per_robot), decisions=z(per_robot, np.int64),
+        arrive_s=z(per_robot), started=np.full(runs, first_episode, np.int64))
+
+
+@njit(**INLINE_JIT)
+def nearest_point(v, size):
+    """Nearest lattice coordinate of v (cm), clamped to the board."""
+    k = np.int64(math.floor(v + 0.5))
+    return min(max(k, 0), size - 1)
+
+
+@njit(**INLINE_JIT)
+def place(world, geo, i, xc, yc):
+    """Failure flags and arrival of robot i with its centre at (xc, yc) cm."""
+    if not (geo.board_lo <= xc <= geo.board_hi and geo.board_lo <= yc <= geo.board_hi):
+        return OFF_BOARD, False
+    code = world.cell[i, nearest_point(xc, world.size), nearest_point(yc, world.size)]
+    if code == ZONE:
+        return IN_ZONE, False
+    if code == OTHER_GOAL:
+        return ON_OTHER_GOAL, False
+    return 0, code == OWN_GOAL
+
+
+@njit(**INLINE_JIT)
+def nearest_d2(world, rules, x, y, parked, d2):
+    """Squared centre distance (cm^2) from every robot to its nearest counted other robot
+    (world.no_neighbour when none counts), into d2."""
+    n = x.shape[0]
+    for i in range(n):
+        d2[i] = np.float64(world.no_neighbour)
+    for i in range(n):
+        for j in range(i + 1, n):
+            if not _counts(parked, i, j, rules.parked_obstacles):
+                continue
+            dx = x[i] - x[j]
+            dy = y[i] - y[j]
+            e = dx * dx + dy * dy
+            d2[i] = min(d2[i], e)
+            d2[j] = min(d2[j], e)
+
+
+@njit(**INLINE_JIT)
+def d2_index(world, d2):
+    """The integer d2 whose distance class equals that of the continuous d2: the classes'
+    bounds are whole cm^2 (36, 100), so ceil keeps d2 <= bound exact."""
+    return min(np.int64(math.ceil(d2)), np.int64(world.no_neighbour))
+
+
+@njit(**INLINE_JIT)
+def continuous_state(world, x, y, d2, g):
+    """Tabular state of a robot centred at (x, y) cm (nearest lattice point)."""
+    return encode_state(world, nearest_point(x, world.size), nearest_point(y, world.size),
+                        d2_index(world, d2), g)
+
+
+@njit(**INLINE_JIT)
+def _start_slot(world, rules, geo, rng, s, r, p):
+    """Draw a start for slot p of run r; False if no start could be drawn."""
+    if not draw_starts(world, rng, s.xi[r, p], s.yi[r, p]):
+        return False
+    n = s.xi.shape[2]
+    for i in range(n):
+        s.x[r, p, i] = np.float64(s.xi[r, p, i])
+        s.y[r, p, i] = np.float64(s.yi[r, p, i])
+        s.psi0[r, p, i] = (2.0 * math.pi * uniform(rng) if geo.random_heading
+                           else geo.heading_rad)
+        s.parked[r, p, i] = False
+        s.g[r, p, i] = 0
+        s.path_cm[r, p, i] = 0.0
+        s.decisions[r, p, i] = 0
+        s.arrive_s[r, p, i] = 0.0
+        s.fresh[r, p, i] = True
+    nearest_d2(world, rules, s.x[r, p], s.y[r, p], s.parked[r, p], s.d2[r, p])
+    for i in range(n):
+        s.state[r, p, i] = continuous_state(world, s.x[r, p, i], s.y[r, p, i],
+                                            s.d2[r, p, i], 0)
+    s.live[r, p] = True
+    s.episode[r, p] = s.started[r]
+    s.started[r] += 1
+    s.t[r, p] = 0
+    s.flags[r, p] = 0
+    return True
+
+
+@njit(**JIT)
+def begin_decisions(q, world, rules, geo, rng, s, last_episode, learn, moving, counters):
+    """Start episodes in idle slots while a run's episodes below last_episode remain, then
+    choose the actions of every moving robot; moving (runs, slots, robots) is set to the
+    robots that move in this decision. counters[r, 2] = 1 if no start could be drawn.
+    Returns the number of live slots."""
+    runs, slots, n = s.x.shape
+    live = 0
+    for r in range(runs):
+        for p in range(slots):
+            for i in range(n):
+                s.fresh[r, p, i] = False
+            if not s.live[r, p] and s.started[r] < last_episode:
+                if not _start_slot(world, rules, geo, rng[r], s, r, p):
+                    counters[r, 2] = 1
+        for p in range(slots):
+            eps = epsilon_at(rules, s.episode[r, p]) if learn else 0.0
+            for i in range(n):
+                s.fail[r, p, i] = 0
+                s.arrived[r, p, i] = False
+                moving[r, p, i] = s.live[r, p] and not s.parked[r, p, i]
+                if moving[r, p, i]:
+                    a = choose_action(q[r], i, s.state[r, p, i], eps, rng[r])
+                    s.action[r, p, i] = a
+                    s.chi[r, p, i] = a * HEADING_RAD
+            live += s.live[r, p]
+    return live
+
+
+@njit(**JIT)
+def check_decisions(world, rules, geo, s, moving, x_m, y_m, elapsed_s):
+    """Checks after a check interval: x_m, y_m (runs, slots, robots) are the motion
+    model's centres in m, elapsed_s the time into the decision. Adds the travelled
+    distance, stops robots on their goal and every robot of an episode with a failure.
+    Returns the number of robots still moving."""
+    runs, slots, n = s.x.shape
+    cd2 = rules.collision_d2
+    still = 0
+    for r in range(runs):
+        for p in range(slots):
+            any_moving = False
+            for i in range(n):
+                any_moving |= moving[r, p, i]
+            if not any_moving:
+                continue
+            failed = False
+            for i in range(n):
+                if not moving[r, p, i]:
+                    continue
+                nx = 100.0 * x_m[r, p, i]
+                ny = 100.0 * y_m[r, p, i]
+                s.path_cm[r, p, i] += math.hypot(nx - s.x[r, p, i], ny - s.y[r, p, i])
+                s.x[r, p, i] = nx
+                s.y[r, p, i] = ny
+                f, arr = place(world, geo, i, nx, ny)
+                s.fail[r, p, i] |= f
+                failed |= f != 0
+                if arr:
+                    s.arrived[r, p, i] = True
+                    moving[r, p, i] = False
+                    s.arrive_s[r, p, i] = s.t[r, p] * geo.decision_s + elapsed_s
+            for i in range(n):
+                for j in range(i + 1, n):
+                    if not _counts(s.parked[r, p], i, j, rules.parked_obstacles):
+                        continue
+                    dx = s.x[r, p, i] - s.x[r, p, j]
+                    dy = s.y[r, p, i] - s.y[r, p, j]
+                    if dx * dx + dy * dy <= cd2:
+                        s.fail[r, p, i] |= COLLISION
+                        s.fail[r, p, j] |= COLLISION
+                        failed = True
+            for i in range(n):
+                if failed:
+                    moving[r, p, i] = False
+                still += moving[r, p, i]
+    return still
+
+
+@njit(**JIT)
+def end_decisions(q, world, rules, geo, rng, s, learn, counters, stats):
+    """Rewards, states and (if learn) Q updates of the decision just played; episodes that
+    ended add to stats[r] (MOTION_STAT_COLUMNS) and free their slot. counters[r] gets
+    (robot-decisions, successes). Returns the number of episodes that ended."""
+    runs, slots, n = s.x.shape
+    ended = 0
+    for r in range(runs):
+        for p in range(slots):
+            if not s.live[r, p]:
+                continue
+            x, y, parked = s.x[r, p], s.y[r, p], s.parked[r, p]
+            d2n = s.d2_new[r, p]
+            nearest_d2(world, rules, x, y, parked, d2n)
+            any_fail = False
+            for i in range(n):
+                any_fail |= s.fail[r, p, i] != 0
+            last = s.t[r, p] == rules.max_steps - 1
+            for i in range(n):
+                if parked[i]:
+                    continue
+                counters[r, 0] += 1
+                s.decisions[r, p, i] += 1
+                g = np.int64(np.sign(d2n[i] - s.d2[r, p, i]))
+                if s.fail[r, p, i] != 0:
+                    rew = -rules.L
+                elif s.arrived[r, p, i]:
+                    rew = rules.L
+                else:
+                    gs = g if rules.gradient_new else s.g[r, p, i]
+                    b = 1.5 if gs < 0 else 1.0
+                    close = 0.0
+                    if d2n[i] < world.no_neighbour:
+                        close = 1.0 - math.sqrt(d2n[i]) / geo.diagonal_cm
+                    rew = -(b * rules.k * close + rules.c)
+                terminal = any_fail or s.arrived[r, p, i]
+                if last and not terminal and rules.truncation_fail:
+                    rew = -rules.L
+                    terminal = True
+                s2 = 0
+                if not (any_fail or s.arrived[r, p, i]):
+                    s2 = continuous_state(world, x[i], y[i], d2n[i], g)
+                if learn:
+                    update(q[r], rules, i, s.state[r, p, i], s.action[r, p, i], rew, s2,
+                           terminal, rules.gamma, rng[r])
+                s.state[r, p, i] = s2
+                s.g[r, p, i] = g
+            n_parked = 0
+            for i in range(n):
+                s.d2[r, p, i] = d2n[i]
+                s.flags[r, p] |= s.fail[r, p, i]
+                if s.arrived[r, p, i]:
+                    parked[i] = True
+                n_parked += parked[i]
+            s.t[r, p] += 1
+            success = n_parked == n
+            if not (any_fail or success or last):
+                continue
+            if last and not (any_fail or success):
+                s.flags[r, p] |= STEP_LIMIT
+            _finish(s, r, p, success, counters, stats)
+            ended += 1
+    return ended
+
+
+@njit(**INLINE_JIT)
+def _finish(s, r, p, success, counters, stats):
+    """Add an ended episode to its run's statistics and free the slot."""
+    n = s.x.shape[2]
+    flags = s.flags[r, p]
+    out = stats[r]
+    out[0] += 1.0
+    if success:
+        counters[r, 1] += 1
+        path = 0.0
+        steps = 0.0
+        time_s = 0.0
+        for i in range(n):
+            path += s.path_cm[r, p, i]
+            steps += s.decisions[r, p, i]
+            time_s += s.arrive_s[r, p, i]
+        out[_SUCCESS] += 1.0
+        out[_PATH_CM] += path / n
+        out[_PATH_STEPS] += steps / n
+        out[_TIME_S] += time_s / n
+        out[_DECISIONS] += s.t[r, p]
+    if (flags & ~STEP_LIMIT) == 0:
+        out[_NO_FAILURE] += 1.0
+        if not success:
+            out[_TRUNCATED] += 1.0
+    for c in range(5):
+        if flags & (1 << c):
+            out[_CAUSE0 + c] += 1.0
+    s.live[r, p] = False

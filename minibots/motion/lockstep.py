@@ -1,0 +1,175 @@
+"""Driver of the physical motion models: many episodes stepped in lockstep.
+
+``play`` runs episodes of every run until each run has played its budget: per decision
+one ``begin_decisions`` call (starts, actions), then the motion model advances every moving
+robot of every episode check interval by check interval (``check_decisions`` after each),
+then ``end_decisions`` (rewards, Q updates, ended episodes). A motion model ("mover") is an
+object with
+
+    moving      bool (runs, slots, robots), the robots it advances (written by the kernels)
+    x_m, y_m    float (runs, slots, robots), the robots' centres (m)
+    start(fresh, x_cm, y_cm, psi_rad)   put the fresh robots at rest at their start poses
+    command(chi_rad)                    the headings of this decision
+    advance()                           advance the moving robots by one check interval
+
+``OdeMover`` is the ``ode`` model (one ``RobotBatch`` of all the robots: one batched physics
+call per check interval); ``minibots.motion.surrogate`` has the ``surrogate`` one.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import numpy as np
+
+from ..config import Config, decision_seconds
+from ..errors import MinibotsError
+from ..kernels.grid import Rules, World
+from ..physics import layout as L
+from ..physics.batch import RobotBatch
+from .kernels import (MOTION_STAT_COLUMNS, Geometry, Slots, begin_decisions,
+                      check_decisions, end_decisions, make_slots)
+
+PHYSICAL_MODELS = ("surrogate", "ode")
+
+
+def geometry(config: Config) -> Geometry:
+    """The continuous rules' scalars of a config."""
+    m = config.motion
+    board = float(config.scenario.board_cm)
+    random = m.initial_heading == "random"
+    return Geometry(board_lo=-m.board_margin_cm, board_hi=board + m.board_margin_cm,
+                    diagonal_cm=board * math.sqrt(2.0),
+                    decision_s=float(decision_seconds(config)), check_s=float(m.check_s),
+                    random_heading=random,
+                    heading_rad=0.0 if random else math.radians(float(m.initial_heading)))
+
+
+def motion_rules(rules: Rules, config: Config) -> Rules:
+    """The grid Rules with the physical models' step limit (motion.max_decisions)."""
+    return rules._replace(max_steps=int(config.motion.max_decisions))
+
+
+def checks_per_decision(config: Config) -> int:
+    return round(decision_seconds(config) / config.motion.check_s)
+
+
+class OdeMover:
+    """The ``ode`` model: every robot of every slot in one RobotBatch, steered by the
+    rotate-then-translate heading logic of physics.md section 4.3."""
+
+    def __init__(self, config: Config, shape: tuple[int, int, int], seed: int):
+        robot = config.robot
+        if config.motion.decision_s is not None:
+            from dataclasses import replace
+
+            robot = replace(robot, control=replace(robot.control,
+                                                   decision_s=config.motion.decision_s))
+        self.batch = RobotBatch(robot, int(np.prod(shape)), seed)
+        self.batch.set_heading(0.0)
+        self.check_steps = round(config.motion.check_s / robot.solver.dt_s)
+        self.moving = self.batch.active.reshape(shape)
+        self.x_m = self.batch.state[L.S_X].reshape(shape)
+        self.y_m = self.batch.state[L.S_Y].reshape(shape)
+
+    def start(self, fresh, x_cm, y_cm, psi_rad) -> None:
+        mask = fresh.ravel()
+        if not mask.any():
+            return
+        b = self.batch
+        b.reset(mask)
+        psi = psi_rad.ravel()[mask]
+        b.state[L.S_X, mask] = x_cm.ravel()[mask] / 100.0
+        b.state[L.S_Y, mask] = y_cm.ravel()[mask] / 100.0
+        b.state[L.S_PSI, mask] = psi
+        b.state[L.S_COS_PSI, mask] = np.cos(psi)
+        b.state[L.S_SIN_PSI, mask] = np.sin(psi)
+
+    def command(self, chi_rad) -> None:
+        self.batch.command[L.C_CHI] = chi_rad.ravel()
+
+    def advance(self) -> None:
+        self.batch.advance(self.check_steps)
+
+    @property
+    def substeps_per_check(self) -> int:
+        return self.check_steps
+
+
+def make_mover(config: Config, model: str, shape: tuple[int, int, int], seed: int):
+    """The mover of motion model ``model`` for (runs, slots, robots) robots."""
+    if model == "ode":
+        return OdeMover(config, shape, seed)
+    if model == "surrogate":
+        from .surrogate import SurrogateMover
+
+        return SurrogateMover(config, shape, seed)
+    raise MinibotsError(f"motion model {model!r}: expected one of {', '.join(PHYSICAL_MODELS)}")
+
+
+def play(q: np.ndarray, rng: np.ndarray, world: World, rules: Rules, geo: Geometry,
+         mover, slots: Slots, last_episode: int, learn: bool, counters: np.ndarray,
+         stats: np.ndarray, checks: int,
+         progress: Callable[[int], None] | None = None) -> None:
+    """Play every run's episodes up to index last_episode (the slots' ``started`` counts
+    where each run is), learning if ``learn``; ``progress(ended)`` after each decision."""
+    while True:
+        live = begin_decisions(q, world, rules, geo, rng, slots, last_episode, learn,
+                               mover.moving, counters)
+        if counters[:, 2].any():
+            raise MinibotsError("could not draw start positions satisfying scenario.starts")
+        if live == 0:
+            return
+        mover.start(slots.fresh, slots.x, slots.y, slots.psi0)
+        mover.command(slots.chi)
+        for k in range(checks):
+            mover.advance()
+            if check_decisions(world, rules, geo, slots, mover.moving, mover.x_m, mover.y_m,
+                               (k + 1) * geo.check_s) == 0:
+                break
+        ended = end_decisions(q, world, rules, geo, rng, slots, learn, counters, stats)
+        if progress is not None:
+            progress(int(ended))
+
+
+def stats_rows(stats: np.ndarray) -> list[dict]:
+    """Per-run rows as ``train.stats_to_rows`` gives them, plus time_to_goal_s and
+    decisions (means over successful episodes)."""
+    from ..kernels.learning import STAT_COLUMNS
+    from ..train import stats_to_rows
+
+    rows = stats_to_rows(stats[:, :len(STAT_COLUMNS)])
+    wins = stats[:, MOTION_STAT_COLUMNS.index("success")]
+    for row, s, w in zip(rows, stats, wins):
+        row["time_to_goal_s"] = s[MOTION_STAT_COLUMNS.index("time_s_sum")] / w if w else math.nan
+        row["decisions"] = s[MOTION_STAT_COLUMNS.index("decisions_sum")] / w if w else math.nan
+    return rows
+
+
+def evaluate_motion(q: np.ndarray, config: Config, model: str, episodes: int,
+                    rng: np.ndarray, noise_seed: int,
+                    progress: Callable[[int, int], None] | None = None) -> list[dict]:
+    """Greedy test of every run's tables on ``episodes`` episodes under a physical motion
+    model; ``rng`` (runs, 4) are the runs' test streams (advanced), ``noise_seed`` seeds
+    the robots' speed-noise streams. progress(done, total) after every decision."""
+    from ..world import build_rules, build_world_for
+
+    world = build_world_for(config)
+    rules = motion_rules(build_rules(config), config)
+    runs, robots = q.shape[0], q.shape[1]
+    slots_per_run = max(1, min(episodes, config.train.parallel_episodes))
+    shape = (runs, slots_per_run, robots)
+    slots = make_slots(*shape)
+    mover = make_mover(config, model, shape, noise_seed)
+    stats = np.zeros((runs, len(MOTION_STAT_COLUMNS)))
+    counters = np.zeros((runs, 3), np.int64)
+    done = [0]
+
+    def note(ended):
+        done[0] += ended
+        if progress is not None:
+            progress(done[0], runs * episodes)
+    play(q, rng, world, rules, geometry(config), mover, slots, episodes, False, counters,
+         stats, checks_per_decision(config), note)
+    return stats_rows(stats)

@@ -1,0 +1,173 @@
+"""The physical motion models (physics.md section 8): continuous-pose episodes under ode."""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+import pytest
+
+from minibots import seeding
+from minibots.config import from_dict
+from minibots.errors import ConfigError
+from minibots.kernels.grid import COLLISION
+from minibots.motion import lockstep
+from minibots.motion.kernels import (MOTION_STAT_COLUMNS, begin_decisions, check_decisions,
+                                     end_decisions, make_slots)
+from minibots.physics import batch as batch_module
+from minibots.world import build_rules, build_world_for
+
+FAST = {"solver": {"dt_s": 5e-5}}   # physics.md 5.6: +1.2 % speed, fine for rule tests
+
+
+def line_config(start=(15, 1), heading=90, goal=(15, 11), **motion):
+    return from_dict({"scenario": {"name": "line", "goals": [list(goal)],
+                                   "starts": [{"x": start[0], "y": start[1]}]},
+                      "robot": FAST, "train": {"parallel_episodes": 2},
+                      "motion": {"model": "ode", "initial_heading": heading, **motion}})
+
+
+def constant_policy(world, actions):
+    """Tables whose greedy action of robot i is actions[i] in every state."""
+    q = np.zeros((1, len(actions), world.n_states, 2, 8))
+    for i, a in enumerate(actions):
+        q[0, i, :, :, a] = 1.0
+    return q
+
+
+@pytest.mark.parametrize("heading", [90, "random"])
+def test_straight_to_goal_under_ode(heading):
+    """Heading straight up from (15, 1): the robot stops when its nearest lattice point is
+    the goal (15, 11), i.e. after 9.5 cm, having travelled about that far."""
+    cfg = line_config(heading=heading)
+    world = build_world_for(cfg)
+    rows = lockstep.evaluate_motion(constant_policy(world, [2]), cfg, "ode", 2,
+                                    seeding.states(0, 1, seeding.TEST), 0)
+    row = rows[0]
+    assert row["success_rate"] == 1.0
+    assert row["path_length_cm"] == pytest.approx(9.5, rel=0.03)
+    # about 3 mm per 2-s decision (physics.md 5.1), plus the turn from a random heading
+    assert 30 <= row["decisions"] <= (34 if heading == 90 else 52)
+    assert row["time_to_goal_s"] == pytest.approx(2.0 * row["decisions"], abs=2.0)
+
+
+def _play_one_decision_at_a_time(cfg, q, slots_per_run=1):
+    world = build_world_for(cfg)
+    rules = lockstep.motion_rules(build_rules(cfg), cfg)
+    geo = lockstep.geometry(cfg)
+    shape = (1, slots_per_run, q.shape[1])
+    slots = make_slots(*shape)
+    mover = lockstep.make_mover(cfg, "ode", shape, 0)
+    stats = np.zeros((1, len(MOTION_STAT_COLUMNS)))
+    counters = np.zeros((1, 3), np.int64)
+    rng = seeding.states(0, 1, seeding.TEST)
+    return world, rules, geo, slots, mover, stats, counters, rng
+
+
+def test_collision_inside_a_decision_is_caught():
+    """Two robots driven at each other stop within one check interval of touching."""
+    cfg = from_dict({"scenario": {"name": "pair", "goals": [[2, 2], [28, 2]],
+                                  "starts": [{"x": 9, "y": 25}, {"x": 15, "y": 25}]},
+                     "robot": FAST, "motion": {"model": "ode", "initial_heading": 0}})
+    world = build_world_for(cfg)
+    q = constant_policy(world, [0, 4])   # robot 0 heads +x (at robot 1), robot 1 turns to -x
+    world, rules, geo, slots, mover, stats, counters, rng = _play_one_decision_at_a_time(cfg, q)
+    checks = lockstep.checks_per_decision(cfg)
+    for _ in range(40):
+        assert begin_decisions(q, world, rules, geo, rng, slots, 1, False, mover.moving,
+                               counters) == 1
+        mover.start(slots.fresh, slots.x, slots.y, slots.psi0)
+        mover.command(slots.chi)
+        for k in range(checks):
+            mover.advance()
+            if check_decisions(world, rules, geo, slots, mover.moving, mover.x_m, mover.y_m,
+                               (k + 1) * geo.check_s) == 0:
+                break
+        stopped_at = k
+        if end_decisions(q, world, rules, geo, rng, slots, False, counters, stats):
+            break
+    assert slots.flags[0, 0] == COLLISION
+    d = math.hypot(slots.x[0, 0, 0] - slots.x[0, 0, 1], slots.y[0, 0, 0] - slots.y[0, 0, 1])
+    # robot 0 alone closes about 1.5 mm/s: 15 um per 10-ms check, 3 mm per decision
+    assert 5.0 - 0.01 < d <= 5.0
+    assert stopped_at < checks - 1   # caught inside the decision, not at its end
+
+
+def test_off_board_and_zone_by_continuous_pose():
+    """Heading off the bottom edge from (15, 1) fails off board after about 1 cm."""
+    cfg = line_config(start=(15, 1), heading=270)
+    world = build_world_for(cfg)
+    rows = lockstep.evaluate_motion(constant_policy(world, [6]), cfg, "ode", 1,
+                                    seeding.states(0, 1, seeding.TEST), 0)
+    assert rows[0]["off_board_rate"] == 1.0 and rows[0]["success_rate"] == 0.0
+    cfg = line_config(start=(15, 8), heading=90, goal=(8, 8))
+    world = build_world_for(cfg)
+    rows = lockstep.evaluate_motion(constant_policy(world, [2]), cfg, "ode", 1,
+                                    seeding.states(0, 1, seeding.TEST), 0)
+    assert rows[0]["zone_rate"] == 1.0
+
+
+def test_thread_count_does_not_change_results(monkeypatch):
+    """Same seeds, same results with 1 or 2 threads, serial or parallel physics kernel."""
+    cfg = from_dict({"scenario": "a", "robot": FAST, "train": {"parallel_episodes": 3},
+                     "motion": {"model": "ode", "max_decisions": 6}})
+    world = build_world_for(cfg)
+    q = np.random.default_rng(1).normal(size=(2, 4, world.n_states, 2, 8))
+    results = []
+    for threads, parallel_min in ((1, 10 ** 12), (numba.config.NUMBA_NUM_THREADS, 0)):
+        monkeypatch.setattr(batch_module, "PARALLEL_MIN_SUBSTEPS", parallel_min)
+        saved = numba.get_num_threads()
+        numba.set_num_threads(threads)
+        try:
+            results.append(lockstep.evaluate_motion(q, cfg, "ode", 4,
+                                                    seeding.states(3, 2, seeding.TEST), 5))
+        finally:
+            numba.set_num_threads(saved)
+    a, b = ([[v for v in row.values()] for row in rows] for rows in results)
+    np.testing.assert_array_equal(np.array(a, float), np.array(b, float))
+    assert results[0][0]["step_limit_rate"] + results[0][0]["collision_rate"] > 0
+
+
+@pytest.mark.parametrize("key, value, message", [
+    ("motion.model", "odee", "motion.model = 'odee': expected one of grid, surrogate, ode"),
+    ("motion.check_s", 0.003, "motion.check_s = 0.003: expected to divide"),
+    ("motion.check_s", 1.5e-5, "expected an integer multiple"),
+    ("motion.initial_heading", "north", "motion.initial_heading = 'north'"),
+    ("motion.max_decisions", 0, "motion.max_decisions = 0: expected an integer > 0"),
+])
+def test_bad_motion_keys(key, value, message):
+    section, leaf = key.split(".")
+    with pytest.raises(ConfigError, match=message.replace("(", r"\(").replace(".", r"\.")):
+        from_dict({section: {leaf: value}})
+
+
+def test_cli_evaluate_under_ode(tmp_path):
+    from conftest import CONFIGS, TINY, run_cli, sets
+
+    run = tmp_path / "run"
+    done = run_cli("train", "--config", CONFIGS / "single.yaml", "--out", run, "-q",
+                   *sets(TINY))
+    assert done.returncode == 0, done.stderr
+    out = tmp_path / "ode.csv"
+    done = run_cli("evaluate", "--run", run, "--out", out, "--motion", "ode", "--episodes",
+                   "2", "-q", *sets(["robot.solver.dt_s=5e-5", "motion.max_decisions=3"]))
+    assert done.returncode == 0, done.stderr
+    import csv
+
+    rows = list(csv.DictReader(out.open()))
+    assert len(rows) == 1 and rows[0]["motion"] == "ode" and rows[0]["test_episodes"] == "2"
+    assert {"time_to_goal_s_mean", "decisions_mean"} <= set(rows[0])
+    assert "on ode: time to goal" in done.stdout
+    for args, message in [
+        (["--motion", "rk4"], "error: --motion = 'rk4': expected grid, surrogate or ode"),
+        (["--motion", "ode", "--set", "reward.k=3"], "error: --set reward.k: evaluate may "
+                                                     "change only robot.*, motion.*"),
+        (["--motion", "ode", "--record", "2"], "error: --record = 2: recording is for "
+                                               "--motion grid only"),
+        (["--motion", "ode", "--set", "motion.check_s=0.003"], "error: motion.check_s"),
+    ]:
+        done = run_cli("evaluate", "--run", run, "--out", tmp_path / "x.csv", "--episodes",
+                       "1", "-q", *args)
+        assert done.returncode == 2 and done.stderr.startswith(message), done.stderr
+        assert len(done.stderr.strip().splitlines()) == 1
