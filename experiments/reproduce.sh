@@ -53,4 +53,15 @@ cp "$RUNS/fig7_kc/sweep.csv" "$OUT/fig7_kc.csv"
 # The readings study.
 cp "$RUNS/readings/sweep.csv" "$OUT/readings.csv"
 "${PYTHON:-.venv/bin/python}" experiments/readings_table.py "$OUT/readings.csv" > "$OUT/readings.md"
+# The README shows the quick Table 2 between its table2 markers.
+if [ "$PROFILE" = quick ]; then
+  "${PYTHON:-.venv/bin/python}" - "$OUT/table2_strict.md" README.md <<'PY'
+import re, sys
+table = open(sys.argv[1]).read().split("\n\n**Test episodes")[0].strip()
+readme = open(sys.argv[2]).read()
+block = f"<!-- table2 (written by make reproduce) -->\n{table}\n<!-- /table2 -->"
+new = re.sub(r"<!-- table2 .*?<!-- /table2 -->", lambda m: block, readme, flags=re.S)
+open(sys.argv[2], "w").write(new)
+PY
+fi
 echo "wrote $OUT"
