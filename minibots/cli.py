@@ -253,6 +253,9 @@ def sweep(
                              "command resumes it, skipping complete cells."),
     profile: Optional[str] = typer.Option(None, help="Budget profile of the sweep file "
                                           "(e.g. quick or paper; default quick)."),
+    set_: Optional[list[str]] = typer.Option(None, "--set", help="Override a config key in "
+                                             "every cell, KEY=VALUE (after the profile, "
+                                             "before the cell's own keys). Repeatable."),
     workers: int = typer.Option(0, help="Local worker processes, one cell and one numba "
                                 "thread each (0 = one per core)."),
     scheduler: Optional[str] = typer.Option(None, help="Run the cells on a Dask cluster "
@@ -270,7 +273,7 @@ def sweep(
     try:
         if workers < 0:
             raise MinibotsError(f"--workers = {workers}: expected 0 (one per core) or more")
-        spec = load_sweep(config, profile)
+        spec = load_sweep(config, profile, set_ or [])
         if dry_run:
             typer.echo(describe(spec))
             return

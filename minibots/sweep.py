@@ -55,6 +55,7 @@ class Sweep:
     text: str
     profile: str | None
     swept: list[str]
+    overrides: list[str] = field(default_factory=list)   # --set, for every cell
     cells: list[Cell] = field(default_factory=list)
 
 
@@ -143,9 +144,15 @@ def _matches(config_data: dict, match: dict) -> bool:
     return True
 
 
-def load_sweep(path: str | Path, profile: str | None = None) -> Sweep:
-    """Parse and validate a sweep file; every cell gets its resolved config or an error."""
-    from .config import to_dict
+def load_sweep(path: str | Path, profile: str | None = None,
+               overrides: list[str] | None = None) -> Sweep:
+    """Parse and validate a sweep file; every cell gets its resolved config or an error.
+
+    Precedence: base, the file's ``set``, the profile, ``overrides`` (``--set``), the
+    cell's own keys, and last the profile's ``when`` rules for matching cells (which the
+    cell's keys still win over).
+    """
+    from .config import parse_override, to_dict
     from .world import build_world
 
     path = Path(path)
@@ -162,9 +169,11 @@ def load_sweep(path: str | Path, profile: str | None = None) -> Sweep:
     common = _mapping(data.get("set"), "set")
     profile, profile_set, rules = _profile_keys(_mapping(data.get("profiles"), "profiles"),
                                                 profile, path)
+    command_line = [parse_override(text) for text in overrides or []]
     points = _grid_points(data)
     swept = list(dict.fromkeys(k for p in points for k in p))
-    sweep = Sweep(path=path, text=path.read_text(), profile=profile, swept=swept)
+    sweep = Sweep(path=path, text=path.read_text(), profile=profile, swept=swept,
+                  overrides=list(overrides or []))
     ids = set()
     for point in points:
         cell = Cell(id=cell_id(point), keys=point)
@@ -172,8 +181,9 @@ def load_sweep(path: str | Path, profile: str | None = None) -> Sweep:
             raise ConfigError(f"{path}: two cells set the same values {point}")
         ids.add(cell.id)
         try:
-            resolved = set_keys(set_keys(set_keys(base, common.items(), "set"),
-                                         profile_set.items(), "profile"), point.items(), "cell")
+            resolved = set_keys(base, common.items(), "set")
+            resolved = set_keys(resolved, profile_set.items(), "profile")
+            resolved = set_keys(set_keys(resolved, command_line), point.items(), "cell")
             extra = {}
             for rule in rules:
                 if _matches(to_dict(from_dict(resolved)), rule["match"]):
@@ -361,7 +371,8 @@ def run_sweep(sweep: Sweep, out: Path, workers: int = 1, scheduler: str | None =
     check_resume(out, sweep)
     for where in (out, out / "cells", *(cell_dir(out, c) for c in sweep.cells)):
         remove_partials(where)   # temporaries of a sweep killed mid-write
-    write_file(out / "sweep.yaml", f"# profile: {sweep.profile}\n{sweep.text}")
+    write_file(out / "sweep.yaml", f"# profile: {sweep.profile}\n# --set: {sweep.overrides}\n"
+                                   f"{sweep.text}")
     report = SweepReport()
     todo: list[Task] = []
     total = sum(c.config.train.runs for c in sweep.cells if c.config is not None)

@@ -69,6 +69,14 @@ def test_profiles_and_their_when_rules(tmp_path):
         load_sweep(path, "huge")
 
 
+def test_command_line_overrides_every_cell_but_not_its_own_keys(tmp_path):
+    path = write_sweep(tmp_path / "s.yaml", grid={"train.runs": [1, 3]},
+                       profiles={"quick": {"set": {"train.episodes": 500}}})
+    sweep = load_sweep(path, None, ["train.episodes=700", "train.runs=5", "reward.k=2"])
+    assert [(c.config.train.episodes, c.config.train.runs, c.config.reward.k)
+            for c in sweep.cells] == [(700, 1, 2.0), (700, 3, 2.0)]
+
+
 @pytest.mark.parametrize("data, message", [
     ({"grid": {"reward.k": [1]}, "bogus": 1}, "unknown key 'bogus'"),
     ({"grid": {"reward.k": 1}}, "grid.reward.k = 1: expected a non-empty list"),
