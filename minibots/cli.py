@@ -479,6 +479,49 @@ def simulate(
     typer.echo(f"{rate / 1e6:.1f} M robot-substeps/s; wrote {out}")
 
 
+@app.command()
+def calibrate(
+    config: Path = typer.Option(..., "--config", "-c", help="YAML config file; its robot: "
+                                "section (and motion.decision_s) is calibrated (see "
+                                "configs/physics.yaml)."),
+    out: Path = typer.Option(..., "--out", "-o", help="Calibration YAML to write (for "
+                             "motion.calibration)."),
+    set_: Optional[list[str]] = typer.Option(None, "--set", help=SET_HELP),
+    robots: int = typer.Option(64, help="Noisy robots per situation."),
+    decisions: int = typer.Option(4, help="Steady decisions measured per robot (after one "
+                                  "from rest)."),
+    seed: int = typer.Option(0, help="Seed of the speed-noise streams."),
+    threads: int = typer.Option(0, help="Numba threads (0 = all cores)."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+) -> None:
+    """Measure the ode model's per-decision motion (forward travel, lateral drift, rotation;
+    mean and std) in every heading-logic situation, for motion.model: surrogate."""
+    from .atomic import write_file
+    from .config import load_config
+    from .errors import MinibotsError
+    from .evaluate import check_output
+    from .motion import calibrate as cal
+
+    try:
+        cfg = load_config(config, set_ or [])
+        check_output(out, "--out")
+        if seed < 0:
+            raise MinibotsError(f"--seed = {seed}: expected an integer >= 0")
+        _set_threads(threads)
+        with _Bar("decisions", quiet) as bar:
+            doc = cal.calibrate(cfg, robots, decisions, seed, progress=bar)
+        write_file(out, cal.dump(doc))
+    except MinibotsError as exc:
+        _fail(str(exc))
+    except KeyboardInterrupt:
+        typer.echo("interrupted; nothing written", err=True)
+        raise typer.Exit(130)
+    for name, row in doc["situations"].items():
+        typer.echo(f"{name:17s} " + "  ".join(
+            f"{m} {row[m]['mean']:9.4f} ± {row[m]['std']:.4f}" for m in cal.MEASURES))
+    typer.echo(f"wrote {out}")
+
+
 def _rate(bar):
     """A simulate progress callback (steps done, total, robots) feeding a _Bar."""
     import time

@@ -171,3 +171,115 @@ def test_cli_evaluate_under_ode(tmp_path):
                        "1", "-q", *args)
         assert done.returncode == 2 and done.stderr.startswith(message), done.stderr
         assert len(done.stderr.strip().splitlines()) == 1
+
+
+# ------------------------------------------------------------------ surrogate
+
+@pytest.fixture(scope="module")
+def fast_calibration():
+    """A small calibration at the tests' dt (16 robots, 2 steady decisions each)."""
+    from minibots.motion import calibrate as cal
+
+    cfg = from_dict({"robot": FAST})
+    return cfg, cal.calibrate(cfg, robots=16, decisions=2, seed=0)
+
+
+def _surrogate_decisions(cfg, doc, chi_of_psi, robots=400, decisions=2):
+    """Per-decision (forward mm, lateral mm, rotation deg) of the last of ``decisions``
+    surrogate decisions from rest at psi = 0, heading commanded by chi_of_psi(psi0)."""
+    from minibots.motion.calibrate import _body_motion
+    from minibots.motion.surrogate import SurrogateMover
+
+    shape = (1, robots, 1)
+    mover = SurrogateMover(cfg, shape, seed=7, calibration=doc)
+    zeros = np.zeros(shape)
+    mover.start(np.ones(shape, bool), zeros, zeros, zeros)
+    mover.moving[:] = True
+    chi = np.full(shape, chi_of_psi(0.0))
+    checks = lockstep.checks_per_decision(cfg)
+    for _ in range(decisions):
+        start = np.stack([mover.x.copy(), mover.y.copy(), mover.psi.copy()])
+        mover.command(chi)
+        for _ in range(checks):
+            mover.advance()
+    return _body_motion(start, np.stack([mover.x, mover.y, mover.psi])), mover
+
+
+@pytest.mark.parametrize("situation, chi, measure", [
+    ("translate", 0.0, 0), ("turn_ccw", math.pi / 2, 2), ("turn_cw", -math.pi / 2, 2)])
+def test_surrogate_matches_fresh_ode_statistics(fast_calibration, situation, chi, measure):
+    """The surrogate's per-decision motion agrees with a fresh ode measurement (another
+    noise seed) within the standard errors (3 sigma of the difference, the calibration's
+    own sampling error included), and with the calibration it was drawn from."""
+    from minibots.motion import calibrate as cal
+
+    cfg, doc = fast_calibration
+    got = _surrogate_decisions(cfg, doc, lambda psi: chi)[0][measure]
+    fresh = cal.measure(cfg, robots=16, decisions=2, seed=1)[situation][measure]
+    calibrated = doc["situations"][situation][cal.MEASURES[measure]]
+    se = math.sqrt(got.var(ddof=1) / got.size + fresh.var(ddof=1) / fresh.size
+                   + calibrated["std"] ** 2 / doc["situations"][situation]["samples"])
+    assert abs(got.mean() - fresh.mean()) < 3 * se + 1e-9
+    assert abs(got.mean() - calibrated["mean"]) < 3 * got.std(ddof=1) / math.sqrt(got.size)
+    assert got.std(ddof=1) == pytest.approx(fresh.std(ddof=1), rel=0.5, abs=1e-4)
+
+
+def test_surrogate_turn_stops_in_the_hysteresis_band(fast_calibration):
+    """Commanded 20 degrees from psi = 0: the turn stops within heading_lo of chi and the
+    robot then translates along it (physics.md 4.3)."""
+    cfg, doc = fast_calibration
+    motion, mover = _surrogate_decisions(cfg, doc, lambda psi: math.radians(20.0),
+                                         robots=50, decisions=3)
+    lo, hi = cfg.robot.control.heading_lo_deg, cfg.robot.control.heading_hi_deg
+    error = np.degrees(mover.psi) - 20.0
+    offset = doc["situations"]["switch_translate"]["rotation_deg"]["mean"] - doc[
+        "situations"]["translate"]["rotation_deg"]["mean"]
+    assert np.all(np.abs(error) < hi)                # stays in TRANSLATE
+    # the turn stops at -lo, then the switch transient's rotation (mean, jitter) is added
+    assert error.mean() == pytest.approx(-lo + offset, abs=0.15)
+    assert np.all(mover.mode == 0)                   # TRANSLATE
+    assert motion[0].mean() > 2.0                    # translating through the third decision
+
+
+def test_straight_to_goal_under_surrogate():
+    """The shipped calibration: the same straight run as under ode."""
+    cfg = line_config(heading="random")
+    cfg = from_dict({**__import__("minibots.config", fromlist=["to_dict"]).to_dict(cfg),
+                     "motion": {**__import__("dataclasses").asdict(cfg.motion),
+                                "model": "surrogate"}})
+    world = build_world_for(cfg)
+    rows = lockstep.evaluate_motion(constant_policy(world, [2]), cfg, "surrogate", 4,
+                                    seeding.states(0, 1, seeding.TEST), 0)
+    row = rows[0]
+    assert row["success_rate"] == 1.0
+    assert row["path_length_cm"] == pytest.approx(9.5, rel=0.03)
+    assert 30 <= row["decisions"] <= 52
+
+
+def test_cli_calibrate_and_surrogate_checks(tmp_path):
+    from conftest import CONFIGS, run_cli, sets
+
+    out = tmp_path / "cal.yaml"
+    done = run_cli("calibrate", "--config", CONFIGS / "physics.yaml", "--out", out, "-q",
+                   "--robots", "2", "--decisions", "1", *sets(["robot.solver.dt_s=5e-5"]))
+    assert done.returncode == 0, done.stderr
+    from minibots.motion import calibrate as cal
+
+    doc = cal.load(out)
+    assert doc["situations"]["translate"]["samples"] == 2
+    assert 2.5 < doc["situations"]["translate"]["forward_mm"]["mean"] < 3.5
+    done = run_cli("calibrate", "--config", CONFIGS / "physics.yaml", "--out", out, "-q",
+                   "--robots", "1")
+    assert done.returncode == 2 and done.stderr == ("error: --robots = 1: expected at least "
+                                                    "2 per situation\n")
+    # a robot the shipped calibration does not describe
+    from minibots.motion.surrogate import SurrogateMover
+
+    cfg = from_dict({"robot": {"mu_a": 0.3}, "motion": {"model": "surrogate"}})
+    with pytest.raises(Exception, match=r"calibrated for robot\.mu_a = 0\.4, the config "
+                                        r"has 0\.3: write a calibration"):
+        SurrogateMover(cfg, (1, 1, 1), 0)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("format: minibots-calibration\nversion: 1\nsituations: {}\n")
+    with pytest.raises(Exception, match="incomplete calibration"):
+        cal.load(bad)

@@ -1,0 +1,1 @@
+../minibots/motion/calibration_default.yaml

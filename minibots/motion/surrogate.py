@@ -1,0 +1,243 @@
+"""The ``surrogate`` motion model: the ode model's per-decision motion, drawn from a
+calibration (``minibots calibrate``), with the rotate-then-translate heading logic of
+physics.md 4.3 kept exactly.
+
+Each robot is a kinematic body (x, y, psi) with the heading logic's mode. At every decision
+its rates are drawn from the steady situations of the calibration, held for the decision:
+forward and lateral speed and yaw drift while translating, yaw rate and centre drift while
+turning (CCW or CW), each N(mean, std) of the per-decision statistic divided by the decision
+period. A mode change (from rest, turn -> translate, translate -> turn) adds the difference
+between the switch situation's and the steady situation's per-decision motion at that
+instant (its mean, and the extra spread as a normal jitter): the transient of the motor
+that reverses. Inside a check interval the heading logic is solved in closed form: a turn
+stops when |error| falls below heading_lo (then the robot translates for the rest of the
+interval); translation switches to a turn when |error| exceeds heading_hi at the start of
+an interval. Each robot draws from its own xoshiro256** stream, so results do not depend on
+threads or batching.
+"""
+
+from __future__ import annotations
+
+import math
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+from numba import njit, prange
+
+from .. import seeding
+from ..config import Config, decision_seconds
+from ..errors import MinibotsError
+from ..kernels.options import INLINE_JIT, JIT, PARALLEL_JIT
+from ..kernels.rng import uniform
+from . import calibrate as cal
+
+SURROGATE_PURPOSE = 4      # seeding purpose of the surrogate's streams
+TRANSLATE, ROTATE = 0, 1   # heading-logic modes (as physics.layout)
+REST, MOVED = 0, 1         # whether a robot has moved since its reset
+# packed calibration: (mean, std) pairs, rates per second / offsets per switch
+#   0-5   translate: forward, lateral (m/s), yaw (rad/s)
+#   6-11  turn ccw: forward, lateral (m/s), yaw (rad/s);  12-17 turn cw
+#   18-23 offset into translate after a turn: forward, lateral (m), yaw (rad)
+#   24-29 offset into ccw after translating;  30-35 into cw
+#   36-41 offset into translate from rest;    42-47 into ccw from rest (cw: mirrored)
+N_PACK = 48
+_RATES = (("translate", 0), ("turn_ccw", 6), ("turn_cw", 12))
+_OFFSETS = (("switch_translate", "translate", 18), ("switch_ccw", "turn_ccw", 24),
+            ("switch_cw", "turn_cw", 30), ("rest_translate", "translate", 36),
+            ("rest_turn", "turn_ccw", 42))
+_SCALE = (1e-3, 1e-3, math.pi / 180.0)   # mm, mm, deg -> m, m, rad
+DEFAULT_FILE = "calibration_default.yaml"
+
+
+def default_calibration() -> Path:
+    """The calibration shipped for the default robot (configs/physics.yaml)."""
+    return Path(str(resources.files("minibots.motion").joinpath(DEFAULT_FILE)))
+
+
+def pack(doc: dict, decision_s: float) -> np.ndarray:
+    """The surrogate's parameter vector from a calibration document."""
+    if abs(float(doc["decision_s"]) - decision_s) > 1e-9 * decision_s:
+        raise MinibotsError(f"the calibration is for decisions of {doc['decision_s']} s, the "
+                            f"config's decision period is {decision_s} s: calibrate again "
+                            f"(minibots calibrate) or set motion.decision_s")
+    s = doc["situations"]
+    p = np.zeros(N_PACK)
+    for name, base in _RATES:
+        for k, m in enumerate(cal.MEASURES):
+            p[base + 2 * k] = s[name][m]["mean"] * _SCALE[k] / decision_s
+            p[base + 2 * k + 1] = s[name][m]["std"] * _SCALE[k] / decision_s
+    for name, steady, base in _OFFSETS:
+        for k, m in enumerate(cal.MEASURES):
+            a, b = s[name][m], s[steady][m]
+            p[base + 2 * k] = (a["mean"] - b["mean"]) * _SCALE[k]
+            p[base + 2 * k + 1] = math.sqrt(max(0.0, a["std"] ** 2 - b["std"] ** 2)) * _SCALE[k]
+    return p
+
+
+def check_robot(doc: dict, config: Config, where) -> None:
+    """The calibration must be of the config's robot (the solver section aside)."""
+    from ..config import to_dict
+
+    def flat(d, prefix="robot."):
+        for k, v in d.items():
+            if isinstance(v, dict):
+                yield from flat(v, f"{prefix}{k}.")
+            elif not prefix.startswith("robot.solver."):
+                yield prefix + k, v
+    have, want = dict(flat(doc.get("robot") or {})), dict(flat(to_dict(config.robot)))
+    for key, value in want.items():
+        if key not in have or have[key] != value:
+            raise MinibotsError(f"{where} was calibrated for {key} = {have.get(key)!r}, the "
+                                f"config has {value!r}: write a calibration for this robot "
+                                f"(minibots calibrate) and set motion.calibration")
+
+
+@njit(**INLINE_JIT)
+def normal(s):
+    """A standard normal draw (Box-Muller, one of the pair)."""
+    u1 = 1.0 - uniform(s)   # (0, 1]
+    u2 = uniform(s)
+    return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+
+
+@njit(**INLINE_JIT)
+def _wrap(a):
+    return a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
+
+
+@njit(**JIT)
+def sample_rates(p, rng, moving, rates):
+    """Draw the decision's rates (9 per robot) of every moving robot."""
+    for r in range(moving.shape[0]):
+        if not moving[r]:
+            continue
+        s = rng[r]
+        for k in range(9):
+            rates[r, k] = p[2 * k] + p[2 * k + 1] * normal(s)
+
+
+@njit(**INLINE_JIT)
+def _offset(p, base, sign, s, psi, x, y):
+    """Add a switch offset (forward, lateral in the body frame; yaw times sign)."""
+    f = p[base] + p[base + 1] * normal(s)
+    lat = p[base + 2] + p[base + 3] * normal(s)
+    yaw = p[base + 4] + p[base + 5] * normal(s)
+    c, sn = math.cos(psi), math.sin(psi)
+    return x + c * f - sn * lat, y + sn * f + c * lat, psi + sign * yaw
+
+
+@njit(**INLINE_JIT)
+def _advance_robot(p, s, rate, chi, x, y, psi, mode, moved, dt, lo, hi, reverse):
+    """One check interval of one robot; returns the new (x, y, psi, mode, moved)."""
+    t_left = dt
+    for _ in range(4):
+        if t_left <= 0.0:
+            break
+        e = _wrap(chi - psi)
+        drive = 1.0
+        if reverse:
+            e_b = _wrap(chi + math.pi - psi)
+            if abs(e_b) < abs(e):
+                e = e_b
+                drive = -1.0
+        if mode == TRANSLATE and abs(e) > hi:
+            mode = ROTATE
+            if moved == REST:
+                x, y, psi = _offset(p, 42, 1.0 if e > 0 else -1.0, s, psi, x, y)
+            else:
+                x, y, psi = _offset(p, 24 if e > 0 else 30, 1.0, s, psi, x, y)
+            moved = MOVED
+            continue
+        if mode == TRANSLATE:
+            if moved == REST:
+                x, y, psi = _offset(p, 36, 1.0, s, psi, x, y)
+                moved = MOVED
+            f, lat, yaw = drive * rate[0], drive * rate[1], rate[2]
+            tau = t_left
+        else:
+            base = 3 if e > 0 else 6
+            f, lat, yaw = rate[base], rate[base + 1], rate[base + 2]
+            tau = t_left
+            if yaw * e > 0.0:   # turning towards chi: stop inside the hysteresis band
+                t_need = (abs(e) - lo) / abs(yaw)
+                if t_need < t_left:
+                    tau = max(t_need, 0.0)
+        mid = psi + 0.5 * yaw * tau
+        c, sn = math.cos(mid), math.sin(mid)
+        x += (c * f - sn * lat) * tau
+        y += (sn * f + c * lat) * tau
+        psi += yaw * tau
+        t_left -= tau
+        if mode == ROTATE and t_left > 0.0:
+            mode = TRANSLATE
+            x, y, psi = _offset(p, 18, 1.0, s, psi, x, y)
+    return x, y, psi, mode, moved
+
+
+@njit(**PARALLEL_JIT)
+def surrogate_advance(p, rng, moving, rates, chi, x, y, psi, mode, moved, dt, lo, hi,
+                      reverse):
+    """Advance every moving robot by one check interval of dt seconds."""
+    for r in prange(moving.shape[0]):
+        if moving[r]:
+            x[r], y[r], psi[r], mode[r], moved[r] = _advance_robot(
+                p, rng[r], rates[r], chi[r], x[r], y[r], psi[r], mode[r], moved[r], dt,
+                lo, hi, reverse)
+
+
+@njit(**JIT)
+def surrogate_advance_serial(p, rng, moving, rates, chi, x, y, psi, mode, moved, dt, lo, hi,
+                             reverse):
+    """surrogate_advance on the calling thread (the same results)."""
+    for r in range(moving.shape[0]):
+        if moving[r]:
+            x[r], y[r], psi[r], mode[r], moved[r] = _advance_robot(
+                p, rng[r], rates[r], chi[r], x[r], y[r], psi[r], mode[r], moved[r], dt,
+                lo, hi, reverse)
+
+
+PARALLEL_MIN_ROBOTS = 4096
+
+
+class SurrogateMover:
+    """The surrogate model as a lockstep mover (see minibots.motion.lockstep)."""
+
+    def __init__(self, config: Config, shape: tuple[int, ...], seed: int,
+                 calibration: dict | None = None):
+        path = config.motion.calibration or default_calibration()
+        doc = calibration if calibration is not None else cal.load(path)
+        check_robot(doc, config, path if calibration is None else "the calibration")
+        self.params = pack(doc, decision_seconds(config))
+        n = int(np.prod(shape))
+        c = config.robot.control
+        self.dt = float(config.motion.check_s)
+        self.lo, self.hi = math.radians(c.heading_lo_deg), math.radians(c.heading_hi_deg)
+        self.reverse = bool(c.reverse_allowed)
+        self.rng = seeding.states(seed, n, SURROGATE_PURPOSE)
+        self.active = np.zeros(n, np.bool_)
+        self.rates = np.zeros((n, 9))
+        self.chi = np.zeros(n)
+        self.x, self.y, self.psi = np.zeros(n), np.zeros(n), np.zeros(n)
+        self.mode = np.zeros(n, np.int64)
+        self.moved = np.zeros(n, np.int64)
+        self.moving = self.active.reshape(shape)
+        self.x_m, self.y_m = self.x.reshape(shape), self.y.reshape(shape)
+
+    def start(self, fresh, x_cm, y_cm, psi_rad) -> None:
+        mask = fresh.ravel()
+        self.x[mask] = x_cm.ravel()[mask] / 100.0
+        self.y[mask] = y_cm.ravel()[mask] / 100.0
+        self.psi[mask] = psi_rad.ravel()[mask]
+        self.mode[mask] = TRANSLATE
+        self.moved[mask] = REST
+
+    def command(self, chi_rad) -> None:
+        self.chi[:] = chi_rad.ravel()
+        sample_rates(self.params, self.rng, self.active, self.rates)
+
+    def advance(self) -> None:
+        kernel = (surrogate_advance if np.count_nonzero(self.active) >= PARALLEL_MIN_ROBOTS
+                  else surrogate_advance_serial)
+        kernel(self.params, self.rng, self.active, self.rates, self.chi, self.x, self.y,
+               self.psi, self.mode, self.moved, self.dt, self.lo, self.hi, self.reverse)
