@@ -7,6 +7,8 @@
 #       --pattern fwd,cw --robots 16 --seconds 2                     # section 5.4, first row
 #   minibots simulate --config configs/physics.yaml --out runs/sim_heading --no-noise \
 #       --heading 45 --seconds 12                                    # section 5.5 demo
+#   minibots calibrate --config configs/physics.yaml \
+#       --out minibots/motion/calibration_default.yaml   # the surrogate's shipped calibration
 robot:
   mu_a: 0.4
   mu_b: 0.4

@@ -144,7 +144,12 @@ def train(config: Config, progress: Callable[[Progress], None] | None = None,
     is called with the state every ``train.checkpoint_every_s`` seconds and on such a
     stop. Chunks only set how often Python regains control: the tables are identical for
     any chunking, and after a resume, because each run's generator state persists.
+    motion.model surrogate / ode trains in ``minibots.motion.training`` instead.
     """
+    if config.motion.model != "grid":
+        from .motion.training import train_motion
+
+        return train_motion(config, progress, resume, checkpoint)
     world, rules = build_world_for(config), build_rules(config)
     t = config.train
     result = resume if resume is not None else start_state(config)

@@ -283,3 +283,80 @@ def test_cli_calibrate_and_surrogate_checks(tmp_path):
     bad.write_text("format: minibots-calibration\nversion: 1\nsituations: {}\n")
     with pytest.raises(Exception, match="incomplete calibration"):
         cal.load(bad)
+
+
+# ------------------------------------------------------------------ training
+
+def _tiny_motion_config(model, **train):
+    return from_dict({"scenario": "single", "robot": FAST,
+                      "train": {"episodes": 6, "runs": 2, "parallel_episodes": 3,
+                                "epsilon": {"every": 2}, **train},
+                      "eval": {"episodes": 2, "curve_points": 1, "curve_episodes": 2},
+                      "motion": {"model": model, "max_decisions": 5}})
+
+
+def test_ode_training_is_thread_count_independent(monkeypatch):
+    from minibots.train import train
+
+    results = []
+    for threads, parallel_min in ((1, 10 ** 12), (numba.config.NUMBA_NUM_THREADS, 0)):
+        monkeypatch.setattr(batch_module, "PARALLEL_MIN_SUBSTEPS", parallel_min)
+        saved = numba.get_num_threads()
+        numba.set_num_threads(threads)
+        try:
+            results.append(train(_tiny_motion_config("ode")))
+        finally:
+            numba.set_num_threads(saved)
+    a, b = results
+    assert np.abs(a.q).sum() > 0
+    np.testing.assert_array_equal(a.q, b.q)
+    np.testing.assert_array_equal(a.rng, b.rng)
+    assert a.test == b.test and a.curve == b.curve
+    assert a.robot_steps == b.robot_steps > 0
+
+
+def test_fused_surrogate_play_equals_the_python_loop():
+    """The surrogate's fused numba loop draws and decides exactly as lockstep.play's
+    Python loop over its start / command / advance."""
+    from minibots.motion import surrogate
+
+    cfg = from_dict({"scenario": "a", "train": {"parallel_episodes": 3},
+                     "motion": {"model": "surrogate", "max_decisions": 40}})
+    world = build_world_for(cfg)
+    q = np.random.default_rng(2).normal(size=(2, 4, world.n_states, 2, 8))
+
+    class Unfused(surrogate.SurrogateMover):
+        @property
+        def play(self):          # hasattr(mover, "play") is False: the Python loop
+            raise AttributeError("play")
+
+    out = []
+    for cls in (surrogate.SurrogateMover, Unfused):
+        mover_of = lockstep.make_mover
+        try:
+            lockstep.make_mover = lambda c, m, shape, seed: cls(c, shape, seed)
+            out.append(lockstep.evaluate_motion(q, cfg, "surrogate", 5,
+                                                seeding.states(1, 2, seeding.TEST), 3))
+        finally:
+            lockstep.make_mover = mover_of
+    assert out[0] == out[1]
+    assert any(row["success_rate"] < 1 for row in out[0])
+
+
+def test_surrogate_training_resumes_bit_identically():
+    """A checkpoint between waves resumes to the uninterrupted result, bit for bit."""
+    import copy
+
+    from minibots.train import train
+
+    cfg = _tiny_motion_config("surrogate", episodes=30, checkpoint_every_s=1e-9)
+    cfg = from_dict({**__import__("minibots.config", fromlist=["to_dict"]).to_dict(cfg),
+                     "motion": {"model": "surrogate", "max_decisions": 60}})
+    saved = []
+    whole = train(cfg, checkpoint=lambda r: saved.append(copy.deepcopy(r)))
+    assert len(saved) >= 2 and 0 < saved[0].episodes_done < 30
+    resumed = train(cfg, resume=copy.deepcopy(saved[0]))
+    np.testing.assert_array_equal(whole.q, resumed.q)
+    np.testing.assert_array_equal(whole.rng, resumed.rng)
+    assert whole.test == resumed.test and whole.curve == resumed.curve
+    assert np.abs(whole.q).sum() > 0

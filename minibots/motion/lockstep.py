@@ -32,6 +32,7 @@ from .kernels import (MOTION_STAT_COLUMNS, Geometry, Slots, begin_decisions,
                       check_decisions, end_decisions, make_slots)
 
 PHYSICAL_MODELS = ("surrogate", "ode")
+FUSED_DECISIONS = 50   # decisions per call of a fused mover.play between progress reports
 
 
 def geometry(config: Config) -> Geometry:
@@ -113,7 +114,19 @@ def play(q: np.ndarray, rng: np.ndarray, world: World, rules: Rules, geo: Geomet
          stats: np.ndarray, checks: int,
          progress: Callable[[int], None] | None = None) -> None:
     """Play every run's episodes up to index last_episode (the slots' ``started`` counts
-    where each run is), learning if ``learn``; ``progress(ended)`` after each decision."""
+    where each run is), learning if ``learn``; ``progress(ended)`` after each decision
+    (or, for a mover with a fused ``play``, after every FUSED_DECISIONS decisions)."""
+    if hasattr(mover, "play"):
+        finished = False
+        while not finished:
+            ended, finished = mover.play(q, world, rules, geo, rng, slots, last_episode,
+                                         learn, counters, stats, checks, FUSED_DECISIONS)
+            if counters[:, 2].any():
+                raise MinibotsError("could not draw start positions satisfying "
+                                    "scenario.starts")
+            if progress is not None:
+                progress(int(ended))
+        return
     while True:
         live = begin_decisions(q, world, rules, geo, rng, slots, last_episode, learn,
                                mover.moving, counters)

@@ -31,6 +31,7 @@ from ..errors import MinibotsError
 from ..kernels.options import INLINE_JIT, JIT, PARALLEL_JIT
 from ..kernels.rng import uniform
 from . import calibrate as cal
+from .kernels import begin_decisions, check_decisions, end_decisions
 
 SURROGATE_PURPOSE = 4      # seeding purpose of the surrogate's streams
 TRANSLATE, ROTATE = 0, 1   # heading-logic modes (as physics.layout)
@@ -197,6 +198,45 @@ def surrogate_advance_serial(p, rng, moving, rates, chi, x, y, psi, mode, moved,
                 lo, hi, reverse)
 
 
+@njit(**JIT)
+def surrogate_play(q, world, rules, geo, rng, s, last_episode, learn, counters, stats,
+                   checks, p, srng, active, active3, rates, chi, x, y, x3, y3, psi, mode,
+                   moved, lo, hi, reverse, max_decisions):
+    """lockstep.play with the surrogate, fused: up to max_decisions decisions of every
+    slot in one call (the same draws and results as the mover's start / command /
+    advance driven from Python). Returns (episodes ended, whether all are played)."""
+    runs, slots, n = s.x.shape
+    ended = 0
+    for _ in range(max_decisions):
+        live = begin_decisions(q, world, rules, geo, rng, s, last_episode, learn, active3,
+                               counters)
+        for r in range(runs):
+            if counters[r, 2] != 0:
+                return ended, True
+        if live == 0:
+            return ended, True
+        for r in range(runs):
+            for k in range(slots):
+                for i in range(n):
+                    b = (r * slots + k) * n + i
+                    if s.fresh[r, k, i]:
+                        x[b] = s.x[r, k, i] / 100.0
+                        y[b] = s.y[r, k, i] / 100.0
+                        psi[b] = s.psi0[r, k, i]
+                        mode[b] = TRANSLATE
+                        moved[b] = REST
+                    chi[b] = s.chi[r, k, i]
+        sample_rates(p, srng, active, rates)
+        for k in range(checks):
+            surrogate_advance_serial(p, srng, active, rates, chi, x, y, psi, mode, moved,
+                                     geo.check_s, lo, hi, reverse)
+            if check_decisions(world, rules, geo, s, active3, x3, y3,
+                               (k + 1) * geo.check_s) == 0:
+                break
+        ended += end_decisions(q, world, rules, geo, rng, s, learn, counters, stats)
+    return ended, False
+
+
 PARALLEL_MIN_ROBOTS = 4096
 
 
@@ -241,3 +281,12 @@ class SurrogateMover:
                   else surrogate_advance_serial)
         kernel(self.params, self.rng, self.active, self.rates, self.chi, self.x, self.y,
                self.psi, self.mode, self.moved, self.dt, self.lo, self.hi, self.reverse)
+
+    def play(self, q, world, rules, geo, rng, slots, last_episode, learn, counters, stats,
+             checks, max_decisions):
+        """surrogate_play on this mover's buffers (see lockstep.play)."""
+        return surrogate_play(q, world, rules, geo, rng, slots, last_episode, learn,
+                              counters, stats, checks, self.params, self.rng, self.active,
+                              self.moving, self.rates, self.chi, self.x, self.y, self.x_m,
+                              self.y_m, self.psi, self.mode, self.moved, self.lo, self.hi,
+                              self.reverse, max_decisions)

@@ -1,1 +1,0 @@
-../minibots/motion/calibration_default.yaml
