@@ -133,8 +133,9 @@ def _write_results(where: Path, result: TrainResult) -> dict:
     q = result.q
     arrays = {"q": q[..., 0, :]} if q.shape[3] == 1 else {"q_a": q[..., 0, :],
                                                           "q_b": q[..., 1, :]}
+    # Uncompressed: trained Q values deflate by only ~30 %, at ~0.1 s per MB.
     with atomic_file(where / "tables.npz") as tmp, open(tmp, "wb") as fh:
-        np.savez_compressed(fh, **arrays)
+        np.savez(fh, **arrays)
     with atomic_file(where / "curve.csv") as tmp, open(tmp, "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=CURVE_COLUMNS)
         writer.writeheader()
