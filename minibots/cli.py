@@ -189,8 +189,11 @@ def evaluate(
                                          "saved, with the nearest-robot distances of all "
                                          "successful ones, to DIR/test_episodes.npz for "
                                          "`minibots plot trajectories` and `plot "
-                                         "neighbours` (default 10 on grid; 0: write nothing "
-                                         "into the run directories; grid only)."),
+                                         "neighbours` (default 10 on grid, 0 on surrogate / "
+                                         "ode, whose paths go to "
+                                         "DIR/test_episodes_<motion>.npz, one point per "
+                                         "decision; 0: write nothing into the run "
+                                         "directories)."),
     threads: int = typer.Option(0, help="Numba threads (0 = all cores)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar (surrogate / "
                                "ode)."),
@@ -338,11 +341,17 @@ def plot_trajectories(
     out: Path = typer.Option(..., "--out", "-o", help=OUT_IMAGE_HELP),
     episodes: int = typer.Option(4, help="Recorded test episodes to draw."),
     run_index: int = typer.Option(0, "--run-index", help="Which run's episodes to draw."),
+    motion: str = typer.Option("grid", help="Which recording: grid (test_episodes.npz), or "
+                               "surrogate / ode (test_episodes_<motion>.npz of `minibots "
+                               "evaluate --motion M --record N`; the robots are also drawn "
+                               "as 5 cm discs at a few instants)."),
 ) -> None:
     """Robot paths of greedy test episodes on the board (Figs 6, 10)."""
     from .plots import plot_trajectories as draw
 
-    _plot(draw, run_dir, out, episodes, run_index)
+    if motion not in ("grid", "surrogate", "ode"):
+        _fail(f"--motion = {motion!r}: expected grid, surrogate or ode")
+    _plot(draw, run_dir, out, episodes, run_index, motion)
 
 
 @plot_app.command("neighbours")

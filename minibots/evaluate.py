@@ -238,12 +238,13 @@ def evaluate_run(run: LoadedRun, episodes: int, seed: int | None = None,
     runs = run.q.shape[0]
     rng = seeding.states(master, runs, seeding.TEST)
     if motion != "grid":
-        from .motion.lockstep import evaluate_motion
+        from .motion.lockstep import Recorder, evaluate_motion
 
-        if record:
-            raise MinibotsError(f"--record = {record}: recording is for --motion grid only")
-        rows = evaluate_motion(run.q, config, motion, episodes, rng.copy(), master, progress)
-        return Evaluation(run=run, seed=master, episodes=episodes, rows=rows, motion=motion)
+        recorder = Recorder(runs, run.q.shape[1], min(record, episodes)) if record else None
+        rows = evaluate_motion(run.q, config, motion, episodes, rng.copy(), master, progress,
+                               recorder)
+        return Evaluation(run=run, seed=master, episodes=episodes, rows=rows, motion=motion,
+                          recording=None if recorder is None else recorder.arrays())
     rows = evaluate_tables(run.q, world, rules, episodes, rng.copy())
     recording = None
     if record:
@@ -456,6 +457,12 @@ def check_output(path: Path, option: str) -> None:
     check_writable(path)
 
 
+def recording_file(motion: str = "grid") -> str:
+    """Name of the recorded test episodes in a run directory: test_episodes.npz on grid,
+    test_episodes_<motion>.npz under a physical motion model."""
+    return RECORDING_FILE if motion == "grid" else f"test_episodes_{motion}.npz"
+
+
 def recording_arrays(ev: Evaluation) -> dict[str, np.ndarray]:
     """The test_episodes.npz arrays: the recording, the board geometry and provenance."""
     from .world import BODY_DIAMETER_CM, build_world_for
@@ -463,6 +470,15 @@ def recording_arrays(ev: Evaluation) -> dict[str, np.ndarray]:
     from .kernels.grid import ZONE
 
     rec, c = ev.recording, ev.run.config
+    if ev.motion != "grid":  # lockstep.Recorder arrays: centres (cm) once per decision
+        import types
+
+        runs, recorded, robots = rec["robot_flags"].shape
+        successes = ((rec["flags"] == 0) & (rec["arrival"] >= 0).all(axis=2)).sum(axis=1)
+        rec = types.SimpleNamespace(**rec, neighbour_sum=np.zeros((runs, robots, 10)),
+                                    neighbour_count=np.zeros((runs, robots, 10), np.int64),
+                                    rewards=np.zeros(rec["xs"].shape[:3] + (robots,)),
+                                    stats=np.stack([np.zeros(runs), successes], axis=1))
     world = build_world_for(c)
     robots, size = world.cell.shape[0], world.size
     starts = np.zeros((robots, size, size), bool)
@@ -484,12 +500,13 @@ def recording_arrays(ev: Evaluation) -> dict[str, np.ndarray]:
         "cause_bits": np.array([bit for _, bit in CAUSE_BITS], np.int64),
         "neighbour_sum": rec.neighbour_sum, "neighbour_count": rec.neighbour_count,
         "successes": rec.stats[:, 1].astype(np.int64),
+        "motion": np.str_(ev.motion),
     }
 
 
 def write_recording(ev: Evaluation) -> Path:
     """Write DIR/test_episodes.npz of an evaluation with a recording; returns its path."""
-    path = ev.run.path / RECORDING_FILE
+    path = ev.run.path / recording_file(ev.motion)
     buffer = io.BytesIO()
     np.savez_compressed(buffer, **recording_arrays(ev))
     write_file(path, buffer.getvalue())

@@ -98,12 +98,15 @@ def _summary(path: Path) -> dict:
     return doc
 
 
-def load_recording(path: Path) -> dict:
-    """The arrays of DIR/test_episodes.npz, checked."""
-    file = _run_dir(path) / RECORDING_FILE
+def load_recording(path: Path, motion: str = "grid") -> dict:
+    """The arrays of DIR/test_episodes.npz (or test_episodes_<motion>.npz), checked."""
+    from .evaluate import recording_file
+
+    file = _run_dir(path) / recording_file(motion)
     if not file.is_file():
+        how = "" if motion == "grid" else f" --motion {motion} --record 4"
         raise MinibotsError(f"{file} is missing: run `minibots evaluate --run {path} --out "
-                            f"FILE.csv` first (it records test episodes there)")
+                            f"FILE.csv{how}` first (it records test episodes there)")
     try:
         with np.load(file, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files}
@@ -203,12 +206,17 @@ def _draw_board(ax, rec: dict) -> None:
     ax.set_ylabel("y (cm)")
 
 
-def plot_trajectories(run_dir: Path, out: Path, episodes: int = 4, run: int = 0) -> Path:
+def plot_trajectories(run_dir: Path, out: Path, episodes: int = 4, run: int = 0,
+                      motion: str = "grid", instants: int = 4) -> Path:
     """The board with zone, goals and start areas, and the robots' paths in the first
-    ``episodes`` recorded test episodes of run ``run``."""
+    ``episodes`` recorded test episodes of run ``run``; under a physical motion model
+    (recorded by ``evaluate --motion``) also the robots as 5 cm discs at ``instants``
+    evenly spaced decisions of each episode (Fig 10 style)."""
+    from .evaluate import recording_file
+
     check_image_path(out)
-    rec = load_recording(run_dir)
-    file = Path(run_dir) / RECORDING_FILE
+    rec = load_recording(run_dir, motion)
+    file = Path(run_dir) / recording_file(motion)
     runs, recorded = rec["steps"].shape
     if not 0 <= run < runs:
         raise MinibotsError(f"--run-index {run}: {file} holds runs 0..{runs - 1}")
@@ -232,6 +240,14 @@ def plot_trajectories(run_dir: Path, out: Path, episodes: int = 4, run: int = 0)
                     label=f"robot {i + 1}" if e == 0 else None)
             ax.plot(xs[0], ys[0], marker="o", ms=5, color=robot_colour(i), mec="k",
                     mew=0.5, zorder=4)
+            if motion != "grid":
+                from matplotlib.patches import Circle
+
+                radius = float(rec["body_diameter_cm"]) / 2
+                for k in range(1, instants + 1):
+                    t = round(k * length / (instants + 1))
+                    ax.add_patch(Circle((xs[t], ys[t]), radius, fc=robot_colour(i),
+                                        alpha=0.12, ec=robot_colour(i), lw=0.6, zorder=2))
             if rec["robot_flags"][run, e, i]:
                 ax.plot(xs[-1], ys[-1], marker="X", ms=9, color=robot_colour(i), mec="k",
                         zorder=6)
@@ -239,8 +255,9 @@ def plot_trajectories(run_dir: Path, out: Path, episodes: int = 4, run: int = 0)
                 ax.plot(xs[-1], ys[-1], marker="s", ms=6, color=robot_colour(i), mec="k",
                         zorder=6)
     ax.legend(loc="upper right", fontsize="small", framealpha=0.9)
+    on = "" if motion == "grid" else f" on {motion}"
     ax.set_title(f"{ALGORITHM_LABELS.get(str(rec['algorithm']), rec['algorithm'])}, "
-                 f"scenario {rec['scenario']}, run {run}: {episodes} greedy test episodes, "
+                 f"scenario {rec['scenario']}{on}, run {run}: {episodes} greedy test episodes, "
                  f"{wins} successful\n(o start, * goal, X failure, square: step limit; shaded: "
                  f"start areas, grey: zone)", fontsize="medium")
     return save(fig, out)

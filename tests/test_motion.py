@@ -159,12 +159,20 @@ def test_cli_evaluate_under_ode(tmp_path):
     assert len(rows) == 1 and rows[0]["motion"] == "ode" and rows[0]["test_episodes"] == "2"
     assert {"time_to_goal_s_mean", "decisions_mean"} <= set(rows[0])
     assert "on ode: time to goal" in done.stdout
+    done = run_cli("evaluate", "--run", run, "--out", out, "--motion", "surrogate",
+                   "--episodes", "3", "--record", "2", "-q", *sets(["motion.max_decisions=30"]))
+    assert done.returncode == 0, done.stderr
+    with np.load(run / "test_episodes_surrogate.npz") as rec:
+        assert rec["xs"].shape[:2] == (2, 2) and str(rec["motion"]) == "surrogate"
+        assert (rec["steps"] >= 1).all() and np.isfinite(rec["xs"][:, :, 0]).all()
+    png = tmp_path / "paths.png"
+    done = run_cli("plot", "trajectories", run, "--out", png, "--motion", "surrogate",
+                   "--episodes", "2")
+    assert done.returncode == 0 and png.stat().st_size > 10_000, done.stderr
     for args, message in [
         (["--motion", "rk4"], "error: --motion = 'rk4': expected grid, surrogate or ode"),
         (["--motion", "ode", "--set", "reward.k=3"], "error: --set reward.k: evaluate may "
                                                      "change only robot.*, motion.*"),
-        (["--motion", "ode", "--record", "2"], "error: --record = 2: recording is for "
-                                               "--motion grid only"),
         (["--motion", "ode", "--set", "motion.check_s=0.003"], "error: motion.check_s"),
     ]:
         done = run_cli("evaluate", "--run", run, "--out", tmp_path / "x.csv", "--episodes",

@@ -32,6 +32,7 @@ from .kernels import (MOTION_STAT_COLUMNS, Geometry, Slots, begin_decisions,
                       check_decisions, end_decisions, make_slots)
 
 PHYSICAL_MODELS = ("surrogate", "ode")
+EVAL_SLOTS = 256       # test episodes of a run played at once (enough robots for all cores)
 FUSED_DECISIONS = 50   # decisions per call of a fused mover.play between progress reports
 
 
@@ -112,11 +113,11 @@ def make_mover(config: Config, model: str, shape: tuple[int, int, int], seed: in
 def play(q: np.ndarray, rng: np.ndarray, world: World, rules: Rules, geo: Geometry,
          mover, slots: Slots, last_episode: int, learn: bool, counters: np.ndarray,
          stats: np.ndarray, checks: int,
-         progress: Callable[[int], None] | None = None) -> None:
+         progress: Callable[[int], None] | None = None, recorder=None) -> None:
     """Play every run's episodes up to index last_episode (the slots' ``started`` counts
     where each run is), learning if ``learn``; ``progress(ended)`` after each decision
     (or, for a mover with a fused ``play``, after every FUSED_DECISIONS decisions)."""
-    if hasattr(mover, "play"):
+    if hasattr(mover, "play") and recorder is None:
         finished = False
         while not finished:
             ended, finished = mover.play(q, world, rules, geo, rng, slots, last_episode,
@@ -136,14 +137,64 @@ def play(q: np.ndarray, rng: np.ndarray, world: World, rules: Rules, geo: Geomet
             return
         mover.start(slots.fresh, slots.x, slots.y, slots.psi0)
         mover.command(slots.chi)
+        live_before = slots.live.copy()
+        if recorder is not None:
+            recorder.begin(slots)
         for k in range(checks):
             mover.advance()
             if check_decisions(world, rules, geo, slots, mover.moving, mover.x_m, mover.y_m,
                                (k + 1) * geo.check_s) == 0:
                 break
         ended = end_decisions(q, world, rules, geo, rng, slots, learn, counters, stats)
+        if recorder is not None:
+            recorder.end(slots, live_before)
         if progress is not None:
             progress(int(ended))
+
+
+class Recorder:
+    """Centre paths of the first ``episodes`` test episodes of every run, one point per
+    decision (and the start); what ``minibots plot trajectories --motion`` draws."""
+
+    def __init__(self, runs: int, robots: int, episodes: int):
+        self.episodes = episodes
+        self.paths: dict[tuple[int, int], list[np.ndarray]] = {}
+        self.flags = np.zeros((runs, episodes), np.int64)
+        self.robot_flags = np.zeros((runs, episodes, robots), np.int64)
+        self.arrival = np.full((runs, episodes, robots), -1, np.int64)
+
+    def _watched(self, slots, mask):
+        for r, p in zip(*np.nonzero(mask & (slots.episode < self.episodes))):
+            yield int(r), int(p), int(slots.episode[r, p])
+
+    def begin(self, slots) -> None:
+        fresh = slots.fresh.any(axis=2)
+        for r, p, e in self._watched(slots, fresh):
+            self.paths[(r, e)] = [np.stack([slots.x[r, p], slots.y[r, p]])]
+
+    def end(self, slots, live_before) -> None:
+        for r, p, e in self._watched(slots, live_before):
+            self.paths[(r, e)].append(np.stack([slots.x[r, p], slots.y[r, p]]))
+            t = len(self.paths[(r, e)]) - 1
+            self.arrival[r, e][slots.arrived[r, p] & (self.arrival[r, e] < 0)] = t
+            if not slots.live[r, p]:
+                self.flags[r, e] = slots.flags[r, p]
+                self.robot_flags[r, e] = slots.fail[r, p]
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """xs, ys (runs, episodes, longest + 1, robots; NaN-padded), steps, flags,
+        robot_flags, arrival (the decision a robot reached its goal in, -1 if not)."""
+        runs, episodes, robots = self.robot_flags.shape
+        longest = max((len(v) for v in self.paths.values()), default=1)
+        xs = np.full((runs, episodes, longest, robots), np.nan)
+        ys = xs.copy()
+        steps = np.zeros((runs, episodes), np.int64)
+        for (r, e), points in self.paths.items():
+            a = np.stack(points)          # (decisions + 1, 2, robots)
+            xs[r, e, :len(a)], ys[r, e, :len(a)] = a[:, 0], a[:, 1]
+            steps[r, e] = len(a) - 1
+        return {"xs": xs, "ys": ys, "steps": steps, "flags": self.flags,
+                "robot_flags": self.robot_flags, "arrival": self.arrival}
 
 
 def stats_rows(stats: np.ndarray) -> list[dict]:
@@ -162,16 +213,21 @@ def stats_rows(stats: np.ndarray) -> list[dict]:
 
 def evaluate_motion(q: np.ndarray, config: Config, model: str, episodes: int,
                     rng: np.ndarray, noise_seed: int,
-                    progress: Callable[[int, int], None] | None = None) -> list[dict]:
+                    progress: Callable[[int, int], None] | None = None,
+                    recorder: Recorder | None = None) -> list[dict]:
     """Greedy test of every run's tables on ``episodes`` episodes under a physical motion
     model; ``rng`` (runs, 4) are the runs' test streams (advanced), ``noise_seed`` seeds
-    the robots' speed-noise streams. progress(done, total) after every decision."""
+    the robots' speed-noise streams. Up to EVAL_SLOTS episodes of every run are played at
+    once (results depend on that constant, not on threads). progress(done, total) after
+    every decision; a
+    ``recorder`` keeps the paths of its first episodes (the surrogate then runs unfused,
+    with the same results)."""
     from ..world import build_rules, build_world_for
 
     world = build_world_for(config)
     rules = motion_rules(build_rules(config), config)
     runs, robots = q.shape[0], q.shape[1]
-    slots_per_run = max(1, min(episodes, config.train.parallel_episodes))
+    slots_per_run = max(1, min(episodes, EVAL_SLOTS))
     shape = (runs, slots_per_run, robots)
     slots = make_slots(*shape)
     mover = make_mover(config, model, shape, noise_seed)
@@ -184,5 +240,5 @@ def evaluate_motion(q: np.ndarray, config: Config, model: str, episodes: int,
         if progress is not None:
             progress(done[0], runs * episodes)
     play(q, rng, world, rules, geometry(config), mover, slots, episodes, False, counters,
-         stats, checks_per_decision(config), note)
+         stats, checks_per_decision(config), note, recorder)
     return stats_rows(stats)
