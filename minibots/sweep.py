@@ -292,13 +292,30 @@ def write_table(out: Path, sweep: Sweep) -> list[dict]:
 Task = tuple[Cell, dict]
 
 
+def _die_with_parent() -> None:
+    """Worker initializer: on Linux a worker is killed when its sweep process dies, so a
+    killed sweep leaves no orphan still computing a cell."""
+    import os
+    import sys
+
+    if sys.platform.startswith("linux"):
+        import ctypes
+        import signal
+
+        PR_SET_PDEATHSIG = 1
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+        if os.getppid() == 1:   # the sweep died before prctl took effect
+            os._exit(1)
+
+
 def _local(tasks: list[Task], workers: int) -> Iterator[CellResult]:
     """Cells on ``workers`` local processes, one numba thread each, as they finish."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     context = multiprocessing.get_context("spawn")  # no fork of numba's thread pool
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context,
+                             initializer=_die_with_parent) as pool:
         futures = [pool.submit(run_cell, cell.id, data, 1) for cell, data in tasks]
         try:
             for future in as_completed(futures):

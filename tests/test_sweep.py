@@ -223,3 +223,43 @@ def test_unreachable_scheduler_is_a_clear_error(tmp_path):
     result = run_cli(*["sweep", "--config", str(path), "--out", str(tmp_path / "out"),
                       "--scheduler", "tcp://127.0.0.1:9", "--quiet"])
     assert result.returncode == 2 and "cannot connect" in result.stderr
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+def test_killing_the_sweep_alone_kills_its_workers(tmp_path):
+    path = write_sweep(tmp_path / "s.yaml", grid={"reward.c": [0.5, 1]},
+                       set={**TINY, "train.episodes": 10_000_000})
+    proc = subprocess.Popen([minibots_exe(), "sweep", "--config", str(path), "--out",
+                             str(tmp_path / "out"), "--workers", "2", "--quiet"], cwd=ROOT)
+    deadline = time.time() + 60
+    workers = []
+    while time.time() < deadline and len(workers) < 2:
+        time.sleep(0.2)
+        workers = [p for p in Path("/proc").glob("[0-9]*")
+                   if _parent(p) == proc.pid and b"spawn_main" in _cmdline(p)]
+    assert len(workers) == 2, "the sweep's workers never started"
+    proc.kill()
+    proc.wait()
+    time.sleep(1.0)
+    assert not [p for p in workers if p.exists() and _state(p) != "Z"]
+
+
+def _parent(proc_dir: Path) -> int:
+    try:
+        return int((proc_dir / "stat").read_text().rsplit(")", 1)[1].split()[1])
+    except (OSError, IndexError, ValueError):
+        return -1
+
+
+def _state(proc_dir: Path) -> str:
+    try:
+        return (proc_dir / "stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return "gone"
+
+
+def _cmdline(proc_dir: Path) -> bytes:
+    try:
+        return (proc_dir / "cmdline").read_bytes()
+    except OSError:
+        return b""
