@@ -24,15 +24,11 @@ from numba import njit, prange
 
 from .kernels.game import Board, start_game, step_game
 from .kernels.grid import STEP_LIMIT, SQRT2, Rules, World, encode_state
-from .kernels.learning import STAT_COLUMNS, greedy_action
+from .kernels.learning import STAT_COLUMNS, greedy_action, tally
 from .kernels.options import JIT, PARALLEL_JIT
 
 NEIGHBOUR_BINS = 10
-_STAT = {name: i for i, name in enumerate(STAT_COLUMNS)}
-_EPISODES, _SUCCESS, _NO_FAILURE = _STAT["episodes"], _STAT["success"], _STAT["no_failure"]
-_TRUNCATED, _CAUSE0 = _STAT["truncated"], _STAT["off_board"]
-_PATH_CM, _PATH_STEPS = _STAT["path_cm_sum"], _STAT["path_steps_sum"]
-_START_FAILED = _STAT["start_failed"]
+_START_FAILED = STAT_COLUMNS.index("start_failed")
 
 
 @dataclass
@@ -172,25 +168,14 @@ def _record_run(q, rng, world, rules, episodes, xs, ys, rewards, steps, flags_ou
                 break
             if last:
                 flags |= STEP_LIMIT
-        out[_EPISODES] += 1.0
-        if success:
-            path_cm = 0.0
-            path_steps = 0.0
-            for i in range(n):
-                path_cm += (moves[i] - diagonal[i]) + SQRT2 * diagonal[i]
-                path_steps += moves[i]
-            out[_SUCCESS] += 1.0
-            out[_PATH_CM] += path_cm / n
-            out[_PATH_STEPS] += path_steps / n
-            if n > 1:
-                _bin_neighbours(px, py, moves, n, nn_sum, nn_count)
-        if (flags & ~STEP_LIMIT) == 0:
-            out[_NO_FAILURE] += 1.0
-            if not success:
-                out[_TRUNCATED] += 1.0
-        for c in range(5):
-            if flags & (1 << c):
-                out[_CAUSE0 + c] += 1.0
+        path_cm = 0.0
+        path_steps = 0.0
+        for i in range(n):
+            path_cm += (moves[i] - diagonal[i]) + SQRT2 * diagonal[i]
+            path_steps += moves[i]
+        tally(out, flags, success, path_cm / n, path_steps / n)
+        if success and n > 1:
+            _bin_neighbours(px, py, moves, n, nn_sum, nn_count)
         if e < record:
             steps[e] = length
             flags_out[e] = flags

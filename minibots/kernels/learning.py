@@ -251,6 +251,24 @@ def train_chunk(q, rng, world, rules, first_episode, last_episode, counters):
                   last_episode, counters[r])
 
 
+@njit(**INLINE_JIT)
+def tally(out, flags, success, path_cm, path_steps):
+    """Add one test episode (its failure flags, success and mean path) to the counts and
+    sums of ``out`` (STAT_COLUMNS)."""
+    out[0] += 1.0
+    if success:
+        out[_SUCCESS] += 1.0
+        out[_PATH_CM] += path_cm
+        out[_PATH_STEPS] += path_steps
+    if (flags & ~STEP_LIMIT) == 0:
+        out[_NO_FAILURE] += 1.0
+        if not success:
+            out[_TRUNCATED] += 1.0
+    for c in range(5):
+        if flags & (1 << c):
+            out[_CAUSE0 + c] += 1.0
+
+
 @njit(**SERIAL_JIT)
 def evaluate_run(q, rng, world, rules, buf, episodes, out):
     """Greedy test of one run; out gets the counts and sums named by STAT_COLUMNS."""
@@ -261,18 +279,7 @@ def evaluate_run(q, rng, world, rules, buf, episodes, out):
         if flags < 0:
             out[_START_FAILED] = 1.0
             return
-        out[0] += 1.0
-        if success:
-            out[_SUCCESS] += 1.0
-            out[_PATH_CM] += path_cm
-            out[_PATH_STEPS] += path_steps
-        if (flags & ~STEP_LIMIT) == 0:
-            out[_NO_FAILURE] += 1.0
-            if not success:
-                out[_TRUNCATED] += 1.0
-        for c in range(5):
-            if flags & (1 << c):
-                out[_CAUSE0 + c] += 1.0
+        tally(out, flags, success, path_cm, path_steps)
 
 
 @njit(**PARALLEL_JIT)
