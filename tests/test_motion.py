@@ -368,3 +368,35 @@ def test_surrogate_training_resumes_bit_identically():
     np.testing.assert_array_equal(whole.rng, resumed.rng)
     assert whole.test == resumed.test and whole.curve == resumed.curve
     assert np.abs(whole.q).sum() > 0
+
+
+def test_surrogate_check_skipping_changes_no_event():
+    """Advancing several check intervals at once where no check can fire gives the
+    events, times and paths of checking after every interval (jump bound huge: every
+    horizon is 1 interval)."""
+    from minibots.motion import surrogate
+
+    cfg = from_dict({"scenario": "a", "motion": {"model": "surrogate", "max_decisions": 150}})
+    world = build_world_for(cfg)
+    q = np.random.default_rng(4).normal(size=(2, 4, world.n_states, 2, 8))
+    q[:, :, :, :, 1] += 0.8   # mostly up-right: robots meet, leave the board, park
+    out = []
+    for dense in (False, True):
+        mover_of = lockstep.make_mover
+
+        def make(c, m, shape, seed, dense=dense):
+            mover = surrogate.SurrogateMover(c, shape, seed)
+            if dense:
+                mover.jump = 1e9
+            return mover
+        try:
+            lockstep.make_mover = make
+            out.append(lockstep.evaluate_motion(q, cfg, "surrogate", 12,
+                                                seeding.states(5, 2, seeding.TEST), 6))
+        finally:
+            lockstep.make_mover = mover_of
+    for sparse_row, dense_row in zip(*out):
+        for key, value in sparse_row.items():
+            assert value == pytest.approx(dense_row[key], rel=1e-9, nan_ok=True), key
+    assert sum(r["collision_rate"] + r["off_board_rate"] for r in out[0]) > 0
+    assert sum(r["success_rate"] + r["truncation_rate"] for r in out[0]) > 0

@@ -214,52 +214,65 @@ def begin_decisions(q, world, rules, geo, rng, s, last_episode, learn, moving, c
     return live
 
 
+@njit(**INLINE_JIT)
+def check_slot(world, rules, geo, s, moving, x_m, y_m, r, p, elapsed_s, chords):
+    """The checks of one slot (see check_decisions); with ``chords`` the travelled
+    distance grows by the chord since the last check (else the motion model adds it).
+    Returns the number of its robots still moving."""
+    n = s.x.shape[2]
+    any_moving = False
+    for i in range(n):
+        any_moving |= moving[r, p, i]
+    if not any_moving:
+        return 0
+    cd2 = rules.collision_d2
+    failed = False
+    for i in range(n):
+        if not moving[r, p, i]:
+            continue
+        nx = 100.0 * x_m[r, p, i]
+        ny = 100.0 * y_m[r, p, i]
+        if chords:
+            s.path_cm[r, p, i] += math.hypot(nx - s.x[r, p, i], ny - s.y[r, p, i])
+        s.x[r, p, i] = nx
+        s.y[r, p, i] = ny
+        f, arr = place(world, geo, i, nx, ny)
+        s.fail[r, p, i] |= f
+        failed |= f != 0
+        if arr:
+            s.arrived[r, p, i] = True
+            moving[r, p, i] = False
+            s.arrive_s[r, p, i] = s.t[r, p] * geo.decision_s + elapsed_s
+    for i in range(n):
+        for j in range(i + 1, n):
+            if not _counts(s.parked[r, p], i, j, rules.parked_obstacles):
+                continue
+            dx = s.x[r, p, i] - s.x[r, p, j]
+            dy = s.y[r, p, i] - s.y[r, p, j]
+            if dx * dx + dy * dy <= cd2:
+                s.fail[r, p, i] |= COLLISION
+                s.fail[r, p, j] |= COLLISION
+                failed = True
+    still = 0
+    for i in range(n):
+        if failed:
+            moving[r, p, i] = False
+        still += moving[r, p, i]
+    return still
+
+
 @njit(**JIT)
 def check_decisions(world, rules, geo, s, moving, x_m, y_m, elapsed_s):
     """Checks after a check interval: x_m, y_m (runs, slots, robots) are the motion
     model's centres in m, elapsed_s the time into the decision. Adds the travelled
-    distance, stops robots on their goal and every robot of an episode with a failure.
-    Returns the number of robots still moving."""
+    distance (chords between checks), stops robots on their goal and every robot of an
+    episode with a failure. Returns the number of robots still moving."""
     runs, slots, n = s.x.shape
-    cd2 = rules.collision_d2
     still = 0
     for r in range(runs):
         for p in range(slots):
-            any_moving = False
-            for i in range(n):
-                any_moving |= moving[r, p, i]
-            if not any_moving:
-                continue
-            failed = False
-            for i in range(n):
-                if not moving[r, p, i]:
-                    continue
-                nx = 100.0 * x_m[r, p, i]
-                ny = 100.0 * y_m[r, p, i]
-                s.path_cm[r, p, i] += math.hypot(nx - s.x[r, p, i], ny - s.y[r, p, i])
-                s.x[r, p, i] = nx
-                s.y[r, p, i] = ny
-                f, arr = place(world, geo, i, nx, ny)
-                s.fail[r, p, i] |= f
-                failed |= f != 0
-                if arr:
-                    s.arrived[r, p, i] = True
-                    moving[r, p, i] = False
-                    s.arrive_s[r, p, i] = s.t[r, p] * geo.decision_s + elapsed_s
-            for i in range(n):
-                for j in range(i + 1, n):
-                    if not _counts(s.parked[r, p], i, j, rules.parked_obstacles):
-                        continue
-                    dx = s.x[r, p, i] - s.x[r, p, j]
-                    dy = s.y[r, p, i] - s.y[r, p, j]
-                    if dx * dx + dy * dy <= cd2:
-                        s.fail[r, p, i] |= COLLISION
-                        s.fail[r, p, j] |= COLLISION
-                        failed = True
-            for i in range(n):
-                if failed:
-                    moving[r, p, i] = False
-                still += moving[r, p, i]
+            still += check_slot(world, rules, geo, s, moving, x_m, y_m, r, p, elapsed_s,
+                                True)
     return still
 
 

@@ -11,6 +11,8 @@ object with
     start(fresh, x_cm, y_cm, psi_rad)   put the fresh robots at rest at their start poses
     command(chi_rad)                    the headings of this decision
     advance()                           advance the moving robots by one check interval
+    decide(world, rules, geo, slots, checks)   (optional) the whole decision with its
+                                        checks, instead of advance + check_decisions
 
 ``OdeMover`` is the ``ode`` model (one ``RobotBatch`` of all the robots: one batched physics
 call per check interval); ``minibots.motion.surrogate`` has the ``surrogate`` one.
@@ -140,7 +142,9 @@ def play(q: np.ndarray, rng: np.ndarray, world: World, rules: Rules, geo: Geomet
         live_before = slots.live.copy()
         if recorder is not None:
             recorder.begin(slots)
-        for k in range(checks):
+        if hasattr(mover, "decide"):   # the model runs its own checks (surrogate)
+            mover.decide(world, rules, geo, slots, checks)
+        for k in range(0 if hasattr(mover, "decide") else checks):
             mover.advance()
             if check_decisions(world, rules, geo, slots, mover.moving, mover.x_m, mover.y_m,
                                (k + 1) * geo.check_s) == 0:

@@ -14,6 +14,13 @@ stops when |error| falls below heading_lo (then the robot translates for the res
 interval); translation switches to a turn when |error| exceeds heading_hi at the start of
 an interval. Each robot draws from its own xoshiro256** stream, so results do not depend on
 threads or batching.
+
+A decision (``surrogate_decision``) advances a slot's robots by as many check intervals
+at once as no check could fire in (``_horizon``: no robot can reach the edge of its
+nearest lattice point's cell or of the board, no pair can close to a body diameter, with
+margins for the switch jumps), checking after each such advance: the checks fire at the
+intervals they would fire at if made after every interval (tested), at a fraction of the
+cost.
 """
 
 from __future__ import annotations
@@ -31,7 +38,8 @@ from ..errors import MinibotsError
 from ..kernels.options import INLINE_JIT, JIT, PARALLEL_JIT
 from ..kernels.rng import uniform
 from . import calibrate as cal
-from .kernels import begin_decisions, check_decisions, end_decisions
+from .kernels import begin_decisions, check_slot, end_decisions
+from ..kernels.grid import _counts
 
 SURROGATE_PURPOSE = 4      # seeding purpose of the surrogate's streams
 TRANSLATE, ROTATE = 0, 1   # heading-logic modes (as physics.layout)
@@ -125,14 +133,20 @@ def _offset(p, base, sign, s, psi, x, y):
     lat = p[base + 2] + p[base + 3] * normal(s)
     yaw = p[base + 4] + p[base + 5] * normal(s)
     c, sn = math.cos(psi), math.sin(psi)
-    return x + c * f - sn * lat, y + sn * f + c * lat, psi + sign * yaw
+    return (x + c * f - sn * lat, y + sn * f + c * lat, psi + sign * yaw,
+            math.hypot(f, lat))
 
 
 @njit(**INLINE_JIT)
 def _advance_robot(p, s, rate, chi, x, y, psi, mode, moved, dt, lo, hi, reverse):
-    """One check interval of one robot; returns the new (x, y, psi, mode, moved)."""
+    """dt seconds of one robot; returns the new (x, y, psi, mode, moved) and the distance
+    its centre travelled (m). The heading logic is solved in closed form: a turn stops
+    where |error| falls to heading_lo, translation turns when its yaw drift takes |error|
+    past heading_hi, so one call over several check intervals moves the robot as the
+    calls of each interval would (up to rounding)."""
     t_left = dt
-    for _ in range(4):
+    dist = 0.0
+    for _ in range(6):
         if t_left <= 0.0:
             break
         e = _wrap(chi - psi)
@@ -145,17 +159,23 @@ def _advance_robot(p, s, rate, chi, x, y, psi, mode, moved, dt, lo, hi, reverse)
         if mode == TRANSLATE and abs(e) > hi:
             mode = ROTATE
             if moved == REST:
-                x, y, psi = _offset(p, 42, 1.0 if e > 0 else -1.0, s, psi, x, y)
+                x, y, psi, jump = _offset(p, 42, 1.0 if e > 0 else -1.0, s, psi, x, y)
             else:
-                x, y, psi = _offset(p, 24 if e > 0 else 30, 1.0, s, psi, x, y)
+                x, y, psi, jump = _offset(p, 24 if e > 0 else 30, 1.0, s, psi, x, y)
+            dist += jump
             moved = MOVED
             continue
         if mode == TRANSLATE:
             if moved == REST:
-                x, y, psi = _offset(p, 36, 1.0, s, psi, x, y)
+                x, y, psi, jump = _offset(p, 36, 1.0, s, psi, x, y)
+                dist += jump
                 moved = MOVED
             f, lat, yaw = drive * rate[0], drive * rate[1], rate[2]
             tau = t_left
+            if yaw * e < 0.0:   # drifting away from chi: turn once |error| passes hi
+                t_hit = (hi - abs(e)) / abs(yaw)
+                if t_hit < t_left:
+                    tau = max(t_hit, 0.0) * (1.0 + 1e-12) + 1e-12
         else:
             base = 3 if e > 0 else 6
             f, lat, yaw = rate[base], rate[base + 1], rate[base + 2]
@@ -169,11 +189,13 @@ def _advance_robot(p, s, rate, chi, x, y, psi, mode, moved, dt, lo, hi, reverse)
         x += (c * f - sn * lat) * tau
         y += (sn * f + c * lat) * tau
         psi += yaw * tau
+        dist += math.hypot(f, lat) * tau
         t_left -= tau
         if mode == ROTATE and t_left > 0.0:
             mode = TRANSLATE
-            x, y, psi = _offset(p, 18, 1.0, s, psi, x, y)
-    return x, y, psi, mode, moved
+            x, y, psi, jump = _offset(p, 18, 1.0, s, psi, x, y)
+            dist += jump
+    return x, y, psi, mode, moved, dist
 
 
 @njit(**PARALLEL_JIT)
@@ -182,7 +204,7 @@ def surrogate_advance(p, rng, moving, rates, chi, x, y, psi, mode, moved, dt, lo
     """Advance every moving robot by one check interval of dt seconds."""
     for r in prange(moving.shape[0]):
         if moving[r]:
-            x[r], y[r], psi[r], mode[r], moved[r] = _advance_robot(
+            x[r], y[r], psi[r], mode[r], moved[r], _ = _advance_robot(
                 p, rng[r], rates[r], chi[r], x[r], y[r], psi[r], mode[r], moved[r], dt,
                 lo, hi, reverse)
 
@@ -193,15 +215,134 @@ def surrogate_advance_serial(p, rng, moving, rates, chi, x, y, psi, mode, moved,
     """surrogate_advance on the calling thread (the same results)."""
     for r in range(moving.shape[0]):
         if moving[r]:
-            x[r], y[r], psi[r], mode[r], moved[r] = _advance_robot(
+            x[r], y[r], psi[r], mode[r], moved[r], _ = _advance_robot(
                 p, rng[r], rates[r], chi[r], x[r], y[r], psi[r], mode[r], moved[r], dt,
                 lo, hi, reverse)
 
 
+def jump_bound(p: np.ndarray) -> float:
+    """An upper bound (m) on the centre's jump at a mode switch: the largest offset's
+    |mean| + 6 std, forward plus lateral."""
+    bases = (18, 24, 30, 36, 42)
+    return float(max(abs(p[b]) + 6 * p[b + 1] + abs(p[b + 2]) + 6 * p[b + 3] for b in bases))
+
+
+@njit(**INLINE_JIT)
+def _speed_bound(rate):
+    """An upper bound (m/s) on the centre's speed under this decision's rates."""
+    v = 0.0
+    for base in (0, 3, 6):
+        v = max(v, abs(rate[base]) + abs(rate[base + 1]))
+    return v + 1e-12
+
+
+@njit(**INLINE_JIT)
+def _jumps(rate, chi, psi, mode, moved, hi, reverse, decision_s):
+    """Whether the robot can switch mode (and jump) before the decision ends: it is
+    turning or at rest, or its yaw drift could take the heading error past hi."""
+    if mode != TRANSLATE or moved == REST or reverse:
+        return True
+    return abs(_wrap(chi - psi)) >= hi - abs(rate[2]) * decision_s * 1.01 - 1e-9
+
+
+@njit(**INLINE_JIT)
+def _safe_time(room, rate, chi, psi, mode, moved, lo, hi, reverse, decision_s, jump):
+    """Seconds the robot's centre surely stays within ``room`` (m) of where it is: a
+    turning robot drifts slowly until its turn ends (then it may jump and translate); a
+    translating one moves at its speed bound (plus a jump if it may switch)."""
+    if mode == ROTATE and moved == MOVED and not reverse:
+        e = _wrap(chi - psi)
+        base = 3 if e > 0 else 6
+        yaw = rate[base + 2]
+        v_rot = abs(rate[base]) + abs(rate[base + 1]) + 1e-12
+        if yaw * e > 0.0:
+            t_switch = (abs(e) - lo) / abs(yaw)
+            if room < v_rot * t_switch:
+                return room / v_rot
+            return t_switch + max(0.0, room - v_rot * t_switch - 2.0 * jump) / _speed_bound(
+                rate)
+    v = _speed_bound(rate)
+    if _jumps(rate, chi, psi, mode, moved, hi, reverse, decision_s):
+        room -= 2.0 * jump
+    return max(0.0, room) / v
+
+
+@njit(**INLINE_JIT)
+def _horizon(world, rules, geo, s, moving, rates, x_m, y_m, chi, psi, mode, moved, r, p,
+             jump, lo, hi, reverse, limit):
+    """Check intervals slot (r, p) can advance with no check able to fire: no moving
+    robot can reach the edge of its nearest lattice point's cell or of the board, and no
+    counted pair can close to a body diameter (2 jumps of margin for each robot that can
+    switch mode, ``_jumps``). At least 1."""
+    n = s.x.shape[2]
+    step = geo.check_s
+    h = limit
+    for i in range(n):
+        if not moving[r, p, i]:
+            continue
+        b = (r * s.x.shape[1] + p) * n + i
+        cx, cy = 100.0 * x_m[r, p, i], 100.0 * y_m[r, p, i]
+        d = min(0.5 - abs(cx - math.floor(cx + 0.5)), 0.5 - abs(cy - math.floor(cy + 0.5)),
+                cx - geo.board_lo, geo.board_hi - cx, cy - geo.board_lo, geo.board_hi - cy)
+        t = _safe_time(d / 100.0, rates[r, p, i], chi[b], psi[b], mode[b], moved[b], lo, hi,
+                       reverse, geo.decision_s, jump)
+        h = min(h, np.int64(min(t / step, float(limit))))
+    for i in range(n):
+        for j in range(i + 1, n):
+            if not (moving[r, p, i] or moving[r, p, j]):
+                continue
+            if not _counts(s.parked[r, p], i, j, rules.parked_obstacles):
+                continue
+            dx = 100.0 * (x_m[r, p, i] - x_m[r, p, j])
+            dy = 100.0 * (y_m[r, p, i] - y_m[r, p, j])
+            room = (math.sqrt(dx * dx + dy * dy) - math.sqrt(rules.collision_d2)) / 100.0
+            v = 0.0
+            for k in (i, j):
+                if moving[r, p, k]:
+                    b = (r * s.x.shape[1] + p) * n + k
+                    v += _speed_bound(rates[r, p, k])
+                    if _jumps(rates[r, p, k], chi[b], psi[b], mode[b], moved[b], hi,
+                              reverse, geo.decision_s):
+                        room -= 2.0 * jump
+            if room <= 0.0:
+                return 1
+            h = min(h, np.int64(min(room / (v * step), float(limit))))
+    return max(h, 1)
+
+
+@njit(**JIT)
+def surrogate_decision(world, rules, geo, s, checks, p, srng, active, active3, rates,
+                       rates3, chi, x, y, x3, y3, psi, mode, moved, lo, hi, reverse, jump):
+    """One decision of every slot: draw the rates, then advance each slot's robots by as
+    many check intervals at once as no check could fire in (``_horizon``), checking after
+    each advance, so every check fires at the interval it would fire at if made after
+    every interval. The travelled distance is the model's own (segments and jumps)."""
+    runs, slots, n = s.x.shape
+    sample_rates(p, srng, active, rates)
+    for r in range(runs):
+        for k in range(slots):
+            t = 0
+            while t < checks:
+                h = _horizon(world, rules, geo, s, active3, rates3, x3, y3, chi, psi, mode,
+                             moved, r, k, jump, lo, hi, reverse, checks - t)
+                for i in range(n):
+                    if not active3[r, k, i]:
+                        continue
+                    b = (r * slots + k) * n + i
+                    x[b], y[b], psi[b], mode[b], moved[b], dist = _advance_robot(
+                        p, srng[b], rates[b], chi[b], x[b], y[b], psi[b], mode[b],
+                        moved[b], h * geo.check_s, lo, hi, reverse)
+                    s.path_cm[r, k, i] += 100.0 * dist
+                t += h
+                if check_slot(world, rules, geo, s, active3, x3, y3, r, k, t * geo.check_s,
+                              False) == 0:
+                    break
+
+
 @njit(**JIT)
 def surrogate_play(q, world, rules, geo, rng, s, last_episode, learn, counters, stats,
-                   checks, p, srng, active, active3, rates, chi, x, y, x3, y3, psi, mode,
-                   moved, lo, hi, reverse, max_decisions):
+                   checks, p, srng, active, active3, rates, rates3, chi, x, y, x3, y3, psi,
+                   mode, moved, lo, hi, reverse, jump, max_decisions):
     """lockstep.play with the surrogate, fused: up to max_decisions decisions of every
     slot in one call (the same draws and results as the mover's start / command /
     advance driven from Python). Returns (episodes ended, whether all are played)."""
@@ -226,13 +367,9 @@ def surrogate_play(q, world, rules, geo, rng, s, last_episode, learn, counters, 
                         mode[b] = TRANSLATE
                         moved[b] = REST
                     chi[b] = s.chi[r, k, i]
-        sample_rates(p, srng, active, rates)
-        for k in range(checks):
-            surrogate_advance_serial(p, srng, active, rates, chi, x, y, psi, mode, moved,
-                                     geo.check_s, lo, hi, reverse)
-            if check_decisions(world, rules, geo, s, active3, x3, y3,
-                               (k + 1) * geo.check_s) == 0:
-                break
+        surrogate_decision(world, rules, geo, s, checks, p, srng, active, active3, rates,
+                           rates3, chi, x, y, x3, y3, psi, mode, moved, lo, hi, reverse,
+                           jump)
         ended += end_decisions(q, world, rules, geo, rng, s, learn, counters, stats)
     return ended, False
 
@@ -262,6 +399,8 @@ class SurrogateMover:
         self.mode = np.zeros(n, np.int64)
         self.moved = np.zeros(n, np.int64)
         self.moving = self.active.reshape(shape)
+        self.rates3 = self.rates.reshape(tuple(shape) + (9,))
+        self.jump = jump_bound(self.params)
         self.x_m, self.y_m = self.x.reshape(shape), self.y.reshape(shape)
 
     def start(self, fresh, x_cm, y_cm, psi_rad) -> None:
@@ -273,10 +412,16 @@ class SurrogateMover:
         self.moved[mask] = REST
 
     def command(self, chi_rad) -> None:
+        """The decision's headings; its rates are drawn by decide(), or by the first
+        advance() after this call."""
         self.chi[:] = chi_rad.ravel()
-        sample_rates(self.params, self.rng, self.active, self.rates)
+        self._drawn = False
 
     def advance(self) -> None:
+        """One check interval of every moving robot, without checks (for statistics)."""
+        if not self._drawn:
+            sample_rates(self.params, self.rng, self.active, self.rates)
+            self._drawn = True
         kernel = (surrogate_advance if np.count_nonzero(self.active) >= PARALLEL_MIN_ROBOTS
                   else surrogate_advance_serial)
         kernel(self.params, self.rng, self.active, self.rates, self.chi, self.x, self.y,
@@ -287,6 +432,14 @@ class SurrogateMover:
         """surrogate_play on this mover's buffers (see lockstep.play)."""
         return surrogate_play(q, world, rules, geo, rng, slots, last_episode, learn,
                               counters, stats, checks, self.params, self.rng, self.active,
-                              self.moving, self.rates, self.chi, self.x, self.y, self.x_m,
-                              self.y_m, self.psi, self.mode, self.moved, self.lo, self.hi,
-                              self.reverse, max_decisions)
+                              self.moving, self.rates, self.rates3, self.chi, self.x, self.y,
+                              self.x_m, self.y_m, self.psi, self.mode, self.moved, self.lo,
+                              self.hi, self.reverse, self.jump, max_decisions)
+
+    def decide(self, world, rules, geo, slots, checks) -> None:
+        """One decision of every slot with its checks (surrogate_decision), after
+        start / command; what lockstep.play's Python loop calls instead of advance."""
+        surrogate_decision(world, rules, geo, slots, checks, self.params, self.rng,
+                           self.active, self.moving, self.rates, self.rates3, self.chi,
+                           self.x, self.y, self.x_m, self.y_m, self.psi, self.mode,
+                           self.moved, self.lo, self.hi, self.reverse, self.jump)
