@@ -34,15 +34,13 @@ from numba import njit
 
 from ..kernels.grid import (COLLISION, IN_ZONE, OFF_BOARD, ON_OTHER_GOAL, OTHER_GOAL, OWN_GOAL,
                             STEP_LIMIT, ZONE, _counts, draw_starts, encode_state, epsilon_at)
-from ..kernels.learning import STAT_COLUMNS, choose_action, update
+from ..kernels.learning import STAT_COLUMNS, choose_action, tally, update
 from ..kernels.options import INLINE_JIT, JIT
 from ..kernels.rng import uniform
 
 # Per-run statistics: learning.STAT_COLUMNS, then these sums over successful episodes.
 MOTION_STAT_COLUMNS = STAT_COLUMNS + ("time_s_sum", "decisions_sum")
-_SUCCESS, _NO_FAILURE, _TRUNCATED, _CAUSE0 = 1, 2, 3, 4
-_PATH_CM, _PATH_STEPS, _START_FAILED = 9, 10, 11
-_TIME_S, _DECISIONS = 12, 13
+_TIME_S, _DECISIONS = len(STAT_COLUMNS), len(STAT_COLUMNS) + 1
 HEADING_RAD = math.pi / 4.0   # action a commands the world heading a * 45 degrees
 
 
@@ -347,26 +345,16 @@ def _finish(s, r, p, success, counters, stats):
     n = s.x.shape[2]
     flags = s.flags[r, p]
     out = stats[r]
-    out[0] += 1.0
+    path = 0.0
+    steps = 0.0
+    time_s = 0.0
+    for i in range(n):
+        path += s.path_cm[r, p, i]
+        steps += s.decisions[r, p, i]
+        time_s += s.arrive_s[r, p, i]
+    tally(out, flags, success, path / n, steps / n)
     if success:
         counters[r, 1] += 1
-        path = 0.0
-        steps = 0.0
-        time_s = 0.0
-        for i in range(n):
-            path += s.path_cm[r, p, i]
-            steps += s.decisions[r, p, i]
-            time_s += s.arrive_s[r, p, i]
-        out[_SUCCESS] += 1.0
-        out[_PATH_CM] += path / n
-        out[_PATH_STEPS] += steps / n
         out[_TIME_S] += time_s / n
         out[_DECISIONS] += s.t[r, p]
-    if (flags & ~STEP_LIMIT) == 0:
-        out[_NO_FAILURE] += 1.0
-        if not success:
-            out[_TRUNCATED] += 1.0
-    for c in range(5):
-        if flags & (1 << c):
-            out[_CAUSE0 + c] += 1.0
     s.live[r, p] = False
