@@ -1,8 +1,12 @@
 """Numba kernels: arrays and scalars in, arrays out; no Python objects in hot loops.
 
-Compiled kernels are cached on disk in a folder keyed by a hash of this package's
-sources. Numba checks only the caller's own file when it reuses a cached kernel, so a
-change to a callee module (grid.py under learning.py, say) would otherwise run stale code.
+Compiled kernels are cached on disk in a folder keyed by a hash of the sources they are
+compiled from: this package and ``minibots.motion`` (whose kernels inline these and share
+the folder), plus ``minibots.physics`` (the ``ode`` model's kernels, cached apart by
+``physics.jit``), so the key that stamps checkpoints covers every kernel a training runs.
+Numba checks only the caller's own file when it reuses a cached kernel, so a change to a
+callee module (grid.py under learning.py, motion/kernels.py under motion/surrogate.py)
+would otherwise run stale code.
 """
 
 import hashlib
@@ -16,9 +20,10 @@ _HERE = Path(__file__).resolve().parent
 
 def _source_key() -> str:
     digest = hashlib.sha256()
-    for path in sorted(_HERE.glob("*.py")):
-        digest.update(path.name.encode())
-        digest.update(path.read_bytes())
+    for package in ("kernels", "motion", "physics"):
+        for path in sorted((_HERE.parent / package).glob("*.py")):
+            digest.update(f"{package}/{path.name}".encode())
+            digest.update(path.read_bytes())
     return digest.hexdigest()[:12]
 
 

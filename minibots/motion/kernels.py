@@ -183,32 +183,41 @@ def _start_slot(world, rules, geo, rng, s, r, p):
     return True
 
 
+@njit(**INLINE_JIT)
+def begin_run(q, world, rules, geo, rng, s, r, last_episode, learn, moving, counters):
+    """begin_decisions for run r alone (q, rng, counters: that run's); the live slots."""
+    slots, n = s.x.shape[1], s.x.shape[2]
+    live = 0
+    for p in range(slots):
+        for i in range(n):
+            s.fresh[r, p, i] = False
+        if not s.live[r, p] and s.started[r] < last_episode:
+            if not _start_slot(world, rules, geo, rng, s, r, p):
+                counters[2] = 1
+    for p in range(slots):
+        eps = epsilon_at(rules, s.episode[r, p]) if learn else 0.0
+        for i in range(n):
+            s.fail[r, p, i] = 0
+            s.arrived[r, p, i] = False
+            moving[r, p, i] = s.live[r, p] and not s.parked[r, p, i]
+            if moving[r, p, i]:
+                a = choose_action(q, i, s.state[r, p, i], eps, rng)
+                s.action[r, p, i] = a
+                s.chi[r, p, i] = a * HEADING_RAD
+        live += s.live[r, p]
+    return live
+
+
 @njit(**JIT)
 def begin_decisions(q, world, rules, geo, rng, s, last_episode, learn, moving, counters):
     """Start episodes in idle slots while a run's episodes below last_episode remain, then
     choose the actions of every moving robot; moving (runs, slots, robots) is set to the
     robots that move in this decision. counters[r, 2] = 1 if no start could be drawn.
     Returns the number of live slots."""
-    runs, slots, n = s.x.shape
     live = 0
-    for r in range(runs):
-        for p in range(slots):
-            for i in range(n):
-                s.fresh[r, p, i] = False
-            if not s.live[r, p] and s.started[r] < last_episode:
-                if not _start_slot(world, rules, geo, rng[r], s, r, p):
-                    counters[r, 2] = 1
-        for p in range(slots):
-            eps = epsilon_at(rules, s.episode[r, p]) if learn else 0.0
-            for i in range(n):
-                s.fail[r, p, i] = 0
-                s.arrived[r, p, i] = False
-                moving[r, p, i] = s.live[r, p] and not s.parked[r, p, i]
-                if moving[r, p, i]:
-                    a = choose_action(q[r], i, s.state[r, p, i], eps, rng[r])
-                    s.action[r, p, i] = a
-                    s.chi[r, p, i] = a * HEADING_RAD
-            live += s.live[r, p]
+    for r in range(s.x.shape[0]):
+        live += begin_run(q[r], world, rules, geo, rng[r], s, r, last_episode, learn,
+                          moving, counters[r])
     return live
 
 
@@ -274,77 +283,86 @@ def check_decisions(world, rules, geo, s, moving, x_m, y_m, elapsed_s):
     return still
 
 
+@njit(**INLINE_JIT)
+def end_run(q, world, rules, geo, rng, s, r, learn, counters, stats):
+    """end_decisions for run r alone (q, rng, counters, stats: that run's); the number of
+    its episodes that ended."""
+    slots, n = s.x.shape[1], s.x.shape[2]
+    ended = 0
+    for p in range(slots):
+        if not s.live[r, p]:
+            continue
+        x, y, parked = s.x[r, p], s.y[r, p], s.parked[r, p]
+        d2n = s.d2_new[r, p]
+        nearest_d2(world, rules, x, y, parked, d2n)
+        any_fail = False
+        for i in range(n):
+            any_fail |= s.fail[r, p, i] != 0
+        last = s.t[r, p] == rules.max_steps - 1
+        for i in range(n):
+            if parked[i]:
+                continue
+            counters[0] += 1
+            s.decisions[r, p, i] += 1
+            g = np.int64(np.sign(d2n[i] - s.d2[r, p, i]))
+            if s.fail[r, p, i] != 0:
+                rew = -rules.L
+            elif s.arrived[r, p, i]:
+                rew = rules.L
+            else:
+                gs = g if rules.gradient_new else s.g[r, p, i]
+                b = 1.5 if gs < 0 else 1.0
+                close = 0.0
+                if d2n[i] < world.no_neighbour:
+                    close = 1.0 - math.sqrt(d2n[i]) / geo.diagonal_cm
+                rew = -(b * rules.k * close + rules.c)
+            terminal = any_fail or s.arrived[r, p, i]
+            if last and not terminal and rules.truncation_fail:
+                rew = -rules.L
+                terminal = True
+            s2 = 0
+            if not (any_fail or s.arrived[r, p, i]):
+                s2 = continuous_state(world, x[i], y[i], d2n[i], g)
+            if learn:
+                update(q, rules, i, s.state[r, p, i], s.action[r, p, i], rew, s2,
+                       terminal, rules.gamma, rng)
+            s.state[r, p, i] = s2
+            s.g[r, p, i] = g
+        n_parked = 0
+        for i in range(n):
+            s.d2[r, p, i] = d2n[i]
+            s.flags[r, p] |= s.fail[r, p, i]
+            if s.arrived[r, p, i]:
+                parked[i] = True
+            n_parked += parked[i]
+        s.t[r, p] += 1
+        success = n_parked == n
+        if not (any_fail or success or last):
+            continue
+        if last and not (any_fail or success):
+            s.flags[r, p] |= STEP_LIMIT
+        _finish(s, r, p, success, counters, stats)
+        ended += 1
+    return ended
+
+
 @njit(**JIT)
 def end_decisions(q, world, rules, geo, rng, s, learn, counters, stats):
     """Rewards, states and (if learn) Q updates of the decision just played; episodes that
     ended add to stats[r] (MOTION_STAT_COLUMNS) and free their slot. counters[r] gets
     (robot-decisions, successes). Returns the number of episodes that ended."""
-    runs, slots, n = s.x.shape
     ended = 0
-    for r in range(runs):
-        for p in range(slots):
-            if not s.live[r, p]:
-                continue
-            x, y, parked = s.x[r, p], s.y[r, p], s.parked[r, p]
-            d2n = s.d2_new[r, p]
-            nearest_d2(world, rules, x, y, parked, d2n)
-            any_fail = False
-            for i in range(n):
-                any_fail |= s.fail[r, p, i] != 0
-            last = s.t[r, p] == rules.max_steps - 1
-            for i in range(n):
-                if parked[i]:
-                    continue
-                counters[r, 0] += 1
-                s.decisions[r, p, i] += 1
-                g = np.int64(np.sign(d2n[i] - s.d2[r, p, i]))
-                if s.fail[r, p, i] != 0:
-                    rew = -rules.L
-                elif s.arrived[r, p, i]:
-                    rew = rules.L
-                else:
-                    gs = g if rules.gradient_new else s.g[r, p, i]
-                    b = 1.5 if gs < 0 else 1.0
-                    close = 0.0
-                    if d2n[i] < world.no_neighbour:
-                        close = 1.0 - math.sqrt(d2n[i]) / geo.diagonal_cm
-                    rew = -(b * rules.k * close + rules.c)
-                terminal = any_fail or s.arrived[r, p, i]
-                if last and not terminal and rules.truncation_fail:
-                    rew = -rules.L
-                    terminal = True
-                s2 = 0
-                if not (any_fail or s.arrived[r, p, i]):
-                    s2 = continuous_state(world, x[i], y[i], d2n[i], g)
-                if learn:
-                    update(q[r], rules, i, s.state[r, p, i], s.action[r, p, i], rew, s2,
-                           terminal, rules.gamma, rng[r])
-                s.state[r, p, i] = s2
-                s.g[r, p, i] = g
-            n_parked = 0
-            for i in range(n):
-                s.d2[r, p, i] = d2n[i]
-                s.flags[r, p] |= s.fail[r, p, i]
-                if s.arrived[r, p, i]:
-                    parked[i] = True
-                n_parked += parked[i]
-            s.t[r, p] += 1
-            success = n_parked == n
-            if not (any_fail or success or last):
-                continue
-            if last and not (any_fail or success):
-                s.flags[r, p] |= STEP_LIMIT
-            _finish(s, r, p, success, counters, stats)
-            ended += 1
+    for r in range(s.x.shape[0]):
+        ended += end_run(q[r], world, rules, geo, rng[r], s, r, learn, counters[r], stats[r])
     return ended
 
 
 @njit(**INLINE_JIT)
-def _finish(s, r, p, success, counters, stats):
-    """Add an ended episode to its run's statistics and free the slot."""
+def _finish(s, r, p, success, counters, out):
+    """Add an ended episode to its run's statistics (out, counters: that run's) and free
+    the slot."""
     n = s.x.shape[2]
     flags = s.flags[r, p]
-    out = stats[r]
     path = 0.0
     steps = 0.0
     time_s = 0.0
@@ -354,7 +372,7 @@ def _finish(s, r, p, success, counters, stats):
         time_s += s.arrive_s[r, p, i]
     tally(out, flags, success, path / n, steps / n)
     if success:
-        counters[r, 1] += 1
+        counters[1] += 1
         out[_TIME_S] += time_s / n
         out[_DECISIONS] += s.t[r, p]
     s.live[r, p] = False

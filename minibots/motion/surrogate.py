@@ -35,10 +35,10 @@ from numba import njit, prange
 from .. import seeding
 from ..config import Config, decision_seconds
 from ..errors import MinibotsError
-from ..kernels.options import INLINE_JIT, JIT, PARALLEL_JIT
+from ..kernels.options import INLINE_JIT, JIT, PARALLEL_JIT, SERIAL_JIT
 from ..kernels.rng import uniform
 from . import calibrate as cal
-from .kernels import begin_decisions, check_slot, end_decisions
+from .kernels import begin_run, check_slot, end_run
 from ..kernels.grid import _counts
 
 SURROGATE_PURPOSE = 4      # seeding purpose of the surrogate's streams
@@ -115,7 +115,7 @@ def _wrap(a):
     return a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
 
 
-@njit(**JIT)
+@njit(**INLINE_JIT)
 def sample_rates(p, rng, moving, rates):
     """Draw the decision's rates (9 per robot) of every moving robot."""
     for r in range(moving.shape[0]):
@@ -310,6 +310,33 @@ def _horizon(world, rules, geo, s, moving, rates, x_m, y_m, chi, psi, mode, move
     return max(h, 1)
 
 
+@njit(**INLINE_JIT)
+def decide_run(world, rules, geo, s, checks, p, srng, active, active3, rates, rates3, chi,
+               x, y, x3, y3, psi, mode, moved, lo, hi, reverse, jump, r):
+    """surrogate_decision for run r alone (it touches only run r's robots)."""
+    slots, n = s.x.shape[1], s.x.shape[2]
+    first = r * slots * n
+    sample_rates(p, srng[first:first + slots * n], active[first:first + slots * n],
+                 rates[first:first + slots * n])
+    for k in range(slots):
+        t = 0
+        while t < checks:
+            h = _horizon(world, rules, geo, s, active3, rates3, x3, y3, chi, psi, mode,
+                         moved, r, k, jump, lo, hi, reverse, checks - t)
+            for i in range(n):
+                if not active3[r, k, i]:
+                    continue
+                b = (r * slots + k) * n + i
+                x[b], y[b], psi[b], mode[b], moved[b], dist = _advance_robot(
+                    p, srng[b], rates[b], chi[b], x[b], y[b], psi[b], mode[b],
+                    moved[b], h * geo.check_s, lo, hi, reverse)
+                s.path_cm[r, k, i] += 100.0 * dist
+            t += h
+            if check_slot(world, rules, geo, s, active3, x3, y3, r, k, t * geo.check_s,
+                          False) == 0:
+                break
+
+
 @njit(**JIT)
 def surrogate_decision(world, rules, geo, s, checks, p, srng, active, active3, rates,
                        rates3, chi, x, y, x3, y3, psi, mode, moved, lo, hi, reverse, jump):
@@ -317,61 +344,57 @@ def surrogate_decision(world, rules, geo, s, checks, p, srng, active, active3, r
     many check intervals at once as no check could fire in (``_horizon``), checking after
     each advance, so every check fires at the interval it would fire at if made after
     every interval. The travelled distance is the model's own (segments and jumps)."""
-    runs, slots, n = s.x.shape
-    sample_rates(p, srng, active, rates)
-    for r in range(runs):
+    for r in range(s.x.shape[0]):
+        decide_run(world, rules, geo, s, checks, p, srng, active, active3, rates, rates3,
+                   chi, x, y, x3, y3, psi, mode, moved, lo, hi, reverse, jump, r)
+
+
+@njit(**SERIAL_JIT)
+def play_run(q, world, rules, geo, rng, s, r, last_episode, learn, counters, stats,
+             checks, p, srng, active, active3, rates, rates3, chi, x, y, x3, y3, psi,
+             mode, moved, lo, hi, reverse, jump, max_decisions):
+    """surrogate_play for run r alone (q, rng, counters, stats: that run's); returns
+    (its episodes ended, whether it has played them all or could not draw a start)."""
+    slots, n = s.x.shape[1], s.x.shape[2]
+    ended = 0
+    for _ in range(max_decisions):
+        live = begin_run(q, world, rules, geo, rng, s, r, last_episode, learn, active3,
+                         counters)
+        if counters[2] != 0 or live == 0:
+            return ended, True
         for k in range(slots):
-            t = 0
-            while t < checks:
-                h = _horizon(world, rules, geo, s, active3, rates3, x3, y3, chi, psi, mode,
-                             moved, r, k, jump, lo, hi, reverse, checks - t)
-                for i in range(n):
-                    if not active3[r, k, i]:
-                        continue
-                    b = (r * slots + k) * n + i
-                    x[b], y[b], psi[b], mode[b], moved[b], dist = _advance_robot(
-                        p, srng[b], rates[b], chi[b], x[b], y[b], psi[b], mode[b],
-                        moved[b], h * geo.check_s, lo, hi, reverse)
-                    s.path_cm[r, k, i] += 100.0 * dist
-                t += h
-                if check_slot(world, rules, geo, s, active3, x3, y3, r, k, t * geo.check_s,
-                              False) == 0:
-                    break
+            for i in range(n):
+                b = (r * slots + k) * n + i
+                if s.fresh[r, k, i]:
+                    x[b] = s.x[r, k, i] / 100.0
+                    y[b] = s.y[r, k, i] / 100.0
+                    psi[b] = s.psi0[r, k, i]
+                    mode[b] = TRANSLATE
+                    moved[b] = REST
+                chi[b] = s.chi[r, k, i]
+        decide_run(world, rules, geo, s, checks, p, srng, active, active3, rates, rates3,
+                   chi, x, y, x3, y3, psi, mode, moved, lo, hi, reverse, jump, r)
+        ended += end_run(q, world, rules, geo, rng, s, r, learn, counters, stats)
+    return ended, False
 
 
-@njit(**JIT)
+@njit(**PARALLEL_JIT)
 def surrogate_play(q, world, rules, geo, rng, s, last_episode, learn, counters, stats,
                    checks, p, srng, active, active3, rates, rates3, chi, x, y, x3, y3, psi,
                    mode, moved, lo, hi, reverse, jump, max_decisions):
     """lockstep.play with the surrogate, fused: up to max_decisions decisions of every
-    slot in one call (the same draws and results as the mover's start / command /
-    advance driven from Python). Returns (episodes ended, whether all are played)."""
-    runs, slots, n = s.x.shape
-    ended = 0
-    for _ in range(max_decisions):
-        live = begin_decisions(q, world, rules, geo, rng, s, last_episode, learn, active3,
-                               counters)
-        for r in range(runs):
-            if counters[r, 2] != 0:
-                return ended, True
-        if live == 0:
-            return ended, True
-        for r in range(runs):
-            for k in range(slots):
-                for i in range(n):
-                    b = (r * slots + k) * n + i
-                    if s.fresh[r, k, i]:
-                        x[b] = s.x[r, k, i] / 100.0
-                        y[b] = s.y[r, k, i] / 100.0
-                        psi[b] = s.psi0[r, k, i]
-                        mode[b] = TRANSLATE
-                        moved[b] = REST
-                    chi[b] = s.chi[r, k, i]
-        surrogate_decision(world, rules, geo, s, checks, p, srng, active, active3, rates,
-                           rates3, chi, x, y, x3, y3, psi, mode, moved, lo, hi, reverse,
-                           jump)
-        ended += end_decisions(q, world, rules, geo, rng, s, learn, counters, stats)
-    return ended, False
+    slot in one call, the runs in parallel (each run's draws and results are those of the
+    mover's start / command / advance driven from Python). Returns (episodes ended,
+    whether every run is done)."""
+    runs = s.x.shape[0]
+    ended = np.zeros(runs, np.int64)
+    done = np.zeros(runs, np.bool_)
+    for r in prange(runs):
+        ended[r], done[r] = play_run(
+            q[r], world, rules, geo, rng[r], s, r, last_episode, learn, counters[r],
+            stats[r], checks, p, srng, active, active3, rates, rates3, chi, x, y, x3, y3,
+            psi, mode, moved, lo, hi, reverse, jump, max_decisions)
+    return ended.sum(), done.all()
 
 
 PARALLEL_MIN_ROBOTS = 4096
