@@ -6,12 +6,14 @@ array shaped (runs, slots, robots). One decision is three calls:
 
 1. ``begin_decisions``: idle slots start their run's next episode (lattice start draws of
    ``grid.draw_starts``, the initial headings), then every moving robot picks its action
-   (``learning.choose_action``); ``moving`` is the motion model's activity mask.
+   (``learning.choose_action``); ``moving`` is the motion model's activity mask. A slot
+   with ``given_start`` / ``given_actions`` takes its start / actions from the caller
+   instead (the environments of ``minibots.envs``, which play one slot).
 2. After every check interval of the motion model, ``check_decisions``: failures and
    arrivals at the current poses. A robot whose nearest lattice point is its goal stops
    there; a failure stops the whole episode's robots (the decision is cut short).
-3. ``end_decisions``: distances, gradient signs, rewards and states of the decision, the
-   Q updates, and the bookkeeping of episodes that ended.
+3. ``end_decisions``: distances, gradient signs, rewards (kept in ``Slots.reward``) and
+   states of the decision, the Q updates, and the bookkeeping of episodes that ended.
 
 The rules are the grid's (method.md section 4, ``kernels.grid``) with centres in cm instead
 of lattice points: the state uses the nearest lattice point, d_i, g_i and dist_ij the
@@ -82,6 +84,9 @@ class Slots(NamedTuple):
     path_cm: np.ndarray    # float64 per robot: distance travelled in this episode
     decisions: np.ndarray  # int64 per robot: decisions it moved in
     arrive_s: np.ndarray   # float64 per robot: time it reached its goal (s)
+    reward: np.ndarray     # float64 per robot: reward of the last decision (0 if parked)
+    given_start: np.ndarray    # bool: the slot's next start is xi, yi as set by the caller
+    given_actions: np.ndarray  # bool: the decisions' actions are action as set by the caller
     started: np.ndarray    # int64 (runs,): episodes started so far (the next episode index)
 
 
@@ -99,7 +104,8 @@ def make_slots(runs: int, slots: int, robots: int, first_episode: int = 0) -> Sl
         g=z(per_robot, np.int64), state=z(per_robot, np.int64),
         action=z(per_robot, np.int64), fail=z(per_robot, np.int64),
         arrived=z(per_robot, np.bool_), path_cm=z(per_robot), decisions=z(per_robot, np.int64),
-        arrive_s=z(per_robot), started=np.full(runs, first_episode, np.int64))
+        arrive_s=z(per_robot), reward=z(per_robot), given_start=z(shape, np.bool_),
+        given_actions=z(shape, np.bool_), started=np.full(runs, first_episode, np.int64))
 
 
 @njit(**INLINE_JIT)
@@ -156,8 +162,9 @@ def continuous_state(world, x, y, d2, g):
 
 @njit(**INLINE_JIT)
 def _start_slot(world, rules, geo, rng, s, r, p):
-    """Draw a start for slot p of run r; False if no start could be drawn."""
-    if not draw_starts(world, rng, s.xi[r, p], s.yi[r, p]):
+    """Draw a start for slot p of run r (or take xi, yi if given_start); False if no start
+    could be drawn."""
+    if not (s.given_start[r, p] or draw_starts(world, rng, s.xi[r, p], s.yi[r, p])):
         return False
     n = s.xi.shape[2]
     for i in range(n):
@@ -201,7 +208,8 @@ def begin_run(q, world, rules, geo, rng, s, r, last_episode, learn, moving, coun
             s.arrived[r, p, i] = False
             moving[r, p, i] = s.live[r, p] and not s.parked[r, p, i]
             if moving[r, p, i]:
-                a = choose_action(q, i, s.state[r, p, i], eps, rng)
+                a = (s.action[r, p, i] if s.given_actions[r, p]
+                     else choose_action(q, i, s.state[r, p, i], eps, rng))
                 s.action[r, p, i] = a
                 s.chi[r, p, i] = a * HEADING_RAD
         live += s.live[r, p]
@@ -301,6 +309,7 @@ def end_run(q, world, rules, geo, rng, s, r, learn, counters, stats):
         last = s.t[r, p] == rules.max_steps - 1
         for i in range(n):
             if parked[i]:
+                s.reward[r, p, i] = 0.0
                 continue
             counters[0] += 1
             s.decisions[r, p, i] += 1
@@ -323,6 +332,7 @@ def end_run(q, world, rules, geo, rng, s, r, learn, counters, stats):
             s2 = 0
             if not (any_fail or s.arrived[r, p, i]):
                 s2 = continuous_state(world, x[i], y[i], d2n[i], g)
+            s.reward[r, p, i] = rew
             if learn:
                 update(q, rules, i, s.state[r, p, i], s.action[r, p, i], rew, s2,
                        terminal, rules.gamma, rng)

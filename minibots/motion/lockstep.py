@@ -8,6 +8,7 @@ object with
 
     moving      bool (runs, slots, robots), the robots it advances (written by the kernels)
     x_m, y_m    float (runs, slots, robots), the robots' centres (m)
+    psi         float (runs * slots * robots,), the robots' headings (rad)
     start(fresh, x_cm, y_cm, psi_rad)   put the fresh robots at rest at their start poses
     command(chi_rad)                    the headings of this decision
     advance()                           advance the moving robots by one check interval
@@ -76,6 +77,7 @@ class OdeMover:
         self.moving = self.batch.active.reshape(shape)
         self.x_m = self.batch.state[L.S_X].reshape(shape)
         self.y_m = self.batch.state[L.S_Y].reshape(shape)
+        self.psi = self.batch.state[L.S_PSI]
 
     def start(self, fresh, x_cm, y_cm, psi_rad) -> None:
         mask = fresh.ravel()
@@ -112,6 +114,21 @@ def make_mover(config: Config, model: str, shape: tuple[int, int, int], seed: in
     raise MinibotsError(f"motion model {model!r}: expected one of {', '.join(PHYSICAL_MODELS)}")
 
 
+def play_decision(mover, world: World, rules: Rules, geo: Geometry, slots: Slots,
+                  checks: int) -> None:
+    """The motion of one decision with its checks, after begin_decisions and the mover's
+    start / command: the mover's own decide (surrogate), else advance + check_decisions
+    per check interval until no robot moves."""
+    if hasattr(mover, "decide"):
+        mover.decide(world, rules, geo, slots, checks)
+        return
+    for k in range(checks):
+        mover.advance()
+        if check_decisions(world, rules, geo, slots, mover.moving, mover.x_m, mover.y_m,
+                           (k + 1) * geo.check_s) == 0:
+            return
+
+
 def play(q: np.ndarray, rng: np.ndarray, world: World, rules: Rules, geo: Geometry,
          mover, slots: Slots, last_episode: int, learn: bool, counters: np.ndarray,
          stats: np.ndarray, checks: int,
@@ -142,13 +159,7 @@ def play(q: np.ndarray, rng: np.ndarray, world: World, rules: Rules, geo: Geomet
         live_before = slots.live.copy()
         if recorder is not None:
             recorder.begin(slots)
-        if hasattr(mover, "decide"):   # the model runs its own checks (surrogate)
-            mover.decide(world, rules, geo, slots, checks)
-        for k in range(0 if hasattr(mover, "decide") else checks):
-            mover.advance()
-            if check_decisions(world, rules, geo, slots, mover.moving, mover.x_m, mover.y_m,
-                               (k + 1) * geo.check_s) == 0:
-                break
+        play_decision(mover, world, rules, geo, slots, checks)
         ended = end_decisions(q, world, rules, geo, rng, slots, learn, counters, stats)
         if recorder is not None:
             recorder.end(slots, live_before)
