@@ -477,7 +477,6 @@ def recording_arrays(ev: Evaluation) -> dict[str, np.ndarray]:
         successes = ((rec["flags"] == 0) & (rec["arrival"] >= 0).all(axis=2)).sum(axis=1)
         rec = types.SimpleNamespace(**rec, neighbour_sum=np.zeros((runs, robots, 10)),
                                     neighbour_count=np.zeros((runs, robots, 10), np.int64),
-                                    rewards=np.zeros(rec["xs"].shape[:3] + (robots,)),
                                     stats=np.stack([np.zeros(runs), successes], axis=1))
     world = build_world_for(c)
     robots, size = world.cell.shape[0], world.size

@@ -1,8 +1,10 @@
 """Standard environment interfaces over the training rules (``pip install 'minibots[envs]'``).
 
 ``MiniBotsParallelEnv`` (PettingZoo ParallelEnv, every robot of any config) and
-``MiniBotGymEnv`` (Gymnasium, one-robot configs) share ``game.Game``, which steps the
-training kernels' own rule code. Imported lazily: the core package needs neither library.
+``MiniBotGymEnv`` (Gymnasium, one-robot configs) share the engine ``game.make_game`` picks
+for ``motion.model``: ``game.Game`` (grid) or ``motion_game.MotionGame`` (surrogate, ode),
+each stepping the training kernels' own rule code. Imported lazily: the core package needs
+neither library.
 """
 
 _CLASSES = {"MiniBotsParallelEnv": "pettingzoo_env", "MiniBotGymEnv": "gymnasium_env"}

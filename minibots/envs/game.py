@@ -1,8 +1,10 @@
 """A minibots episode stepped from Python: the shared engine of both environments.
 
-It holds the scenario's World and Rules and one Board, and calls the jitted
-``kernels.game`` functions, which run training's own rule code. Agents are robot
-indices here; the environment classes add names, spaces and dictionaries.
+``make_game`` picks the engine of ``config.motion.model``: ``Game`` (grid) holds the
+scenario's World and Rules and one Board, and calls the jitted ``kernels.game``
+functions, which run training's own rule code; ``motion_game.MotionGame`` (surrogate,
+ode) plays the episode in the motion models' lockstep kernels, with the same public face.
+Agents are robot indices here; the environment classes add names, spaces and dictionaries.
 """
 
 from __future__ import annotations
@@ -44,6 +46,52 @@ class StepResult:
     failure: list[list[str]]  # cause names of each robot's failure (empty if none)
 
 
+def step_result(rules, steps: int, moving: np.ndarray, reward: np.ndarray,
+                arrived: np.ndarray, any_fail: bool, fail: np.ndarray) -> StepResult:
+    """What the step just taken (the ``steps``-th) did to the robots that were moving:
+    its rewards (in place: -L at the step limit with train.truncation = fail), arrivals
+    and failures; both engines' step()."""
+    terminated = moving & (arrived | any_fail)
+    truncated = np.zeros(len(moving), bool)
+    if steps >= rules.max_steps:
+        limit = moving & ~terminated
+        if rules.truncation_fail:
+            reward[limit] = -rules.L
+            terminated |= limit
+        else:
+            truncated = limit
+    failure = [[name for name, flag in CAUSES if fail[i] & flag] if moving[i] else []
+               for i in range(len(moving))]
+    return StepResult(reward, terminated, truncated, failure)
+
+
+def check_starts(starts: Any, robots: int, size: int) -> np.ndarray:
+    """Hand-placed starts as (robots, 2) int64 lattice points, checked."""
+    points = np.asarray(starts)
+    if (points.shape != (robots, 2) or not np.issubdtype(points.dtype, np.integer)
+            or (points < 0).any() or (points >= size).any()):
+        raise ValueError(f"options['starts'] = {starts!r}: expected {robots} integer "
+                         f"points [x, y] on the board (0..{size - 1})")
+    return points.astype(np.int64)
+
+
+def check_actions(actions: Any, robots: int) -> np.ndarray:
+    """A joint action as (robots,) int64 headings 0..7, checked."""
+    actions = np.asarray(actions, np.int64)
+    if actions.shape != (robots,) or (actions < 0).any() or (actions >= N_ACTIONS).any():
+        raise ValueError(f"actions = {actions!r}: expected {robots} headings 0..7")
+    return actions
+
+
+def make_game(config: Config):
+    """The engine of config.motion.model: Game (grid) or MotionGame (surrogate, ode)."""
+    if config.motion.model == "grid":
+        return Game(config)
+    from .motion_game import MotionGame
+
+    return MotionGame(config)
+
+
 class Game:
     """One episode at a time of a minibots config, with the training kernels' rules."""
 
@@ -65,7 +113,7 @@ class Game:
         if not self.rng.any():
             self.rng[0] = 1
         if starts is not None:
-            points = self._starts(starts)
+            points = check_starts(starts, self.robots, self.size)
             self.board.x[:] = points[:, 0]
             self.board.y[:] = points[:, 1]
         if not start_game(self.world, self.rules, self.rng, self.board, starts is None):
@@ -74,41 +122,21 @@ class Game:
         self.done[:] = False
         self.trails = [[(int(x), int(y))] for x, y in zip(self.board.x, self.board.y)]
 
-    def _starts(self, starts: Any) -> np.ndarray:
-        points = np.asarray(starts)
-        if (points.shape != (self.robots, 2) or not np.issubdtype(points.dtype, np.integer)
-                or (points < 0).any() or (points >= self.size).any()):
-            raise ValueError(f"options['starts'] = {starts!r}: expected {self.robots} integer "
-                             f"points [x, y] on the board (0..{self.size - 1})")
-        return points.astype(np.int64)
-
     def step(self, actions: np.ndarray) -> StepResult:
         """One joint step; robots already done ignore their action."""
         if self.done.all():
             raise RuntimeError("the episode is over: call reset() first")
-        actions = np.asarray(actions, np.int64)
-        if actions.shape != (self.robots,) or (actions < 0).any() or (actions >= N_ACTIONS).any():
-            raise ValueError(f"actions = {actions!r}: expected {self.robots} headings 0..7")
+        actions = check_actions(actions, self.robots)
         moving = ~self.done
         any_fail = step_game(self.world, self.rules, self.rng, self.board, actions)
         self.steps += 1
         b = self.board
-        reward = b.reward.copy()
-        terminated = moving & (b.arrived | any_fail)
-        truncated = np.zeros(self.robots, bool)
-        if self.steps >= self.rules.max_steps:
-            limit = moving & ~terminated
-            if self.rules.truncation_fail:
-                reward[limit] = -self.rules.L
-                terminated |= limit
-            else:
-                truncated = limit
-        failure = [[name for name, flag in CAUSES if b.fail[i] & flag] if moving[i] else []
-                   for i in range(self.robots)]
+        result = step_result(self.rules, self.steps, moving, b.reward.copy(), b.arrived,
+                             any_fail, b.fail)
         for i in np.flatnonzero(moving):
             self.trails[i].append((int(b.x[i]), int(b.y[i])))
-        self.done |= terminated | truncated
-        return StepResult(reward, terminated, truncated, failure)
+        self.done |= result.terminated | result.truncated
+        return result
 
     def observation(self, i: int) -> np.ndarray:
         """Robot i's tabular state: (x, y) alone, or (x, y, distance class, gradient + 1).
@@ -129,6 +157,16 @@ class Game:
     def positions(self) -> np.ndarray:
         """(robots, 2) lattice positions in cm."""
         return np.stack([self.board.x, self.board.y], axis=1)
+
+    @property
+    def parked(self) -> np.ndarray:
+        """Robots standing on their goals."""
+        return self.board.parked
+
+    def info(self, i: int) -> dict:
+        """Robot i's flat state and lattice position, for an environment's infos."""
+        return {"state": self.state(i), "position": (int(self.board.x[i]),
+                                                     int(self.board.y[i]))}
 
     def _on_board(self, i: int) -> tuple[int, int]:
         top = self.size - 1

@@ -11,7 +11,7 @@ from gymnasium import spaces
 from ..config import Config
 from ..errors import ConfigError
 from ..kernels.grid import N_ACTIONS
-from .game import Game, resolve_config
+from .game import make_game, resolve_config
 from .render import Viewer, render_game
 
 
@@ -21,7 +21,8 @@ class MiniBotGymEnv(gym.Env):
     ``info["state"]`` is the flat state index (the robot's Q-table row). Rewards,
     termination and the step limit (``truncated``, or a -L termination with
     train.truncation = fail) are the training rules of ``config``. Seeded through
-    ``self.np_random`` (``reset(seed=...)``).
+    ``self.np_random`` (``reset(seed=...)``). Under ``motion.model: surrogate | ode`` a
+    step is one decision of that model, as in ``MiniBotsParallelEnv``.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 5}
@@ -31,7 +32,7 @@ class MiniBotGymEnv(gym.Env):
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode = {render_mode!r}: expected None, 'human' or "
                              f"'rgb_array'")
-        self.game = Game(resolve_config(config, "single"))
+        self.game = make_game(resolve_config(config, "single"))
         if self.game.robots != 1:
             raise ConfigError(f"scenario {self.game.config.scenario.name!r} has "
                               f"{self.game.robots} robots: MiniBotGymEnv takes one-robot "
@@ -58,8 +59,7 @@ class MiniBotGymEnv(gym.Env):
                 bool(result.truncated[0]), self._info(result.failure[0]))
 
     def _info(self, failure: list[str]) -> dict:
-        x, y = self.game.positions()[0]
-        return {"state": self.game.state(0), "position": (int(x), int(y)), "failure": failure}
+        return {**self.game.info(0), "failure": failure}
 
     def render(self):
         """An RGB frame (rgb_array), or the frame drawn in a matplotlib window (human)."""

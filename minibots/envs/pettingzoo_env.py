@@ -11,7 +11,7 @@ from pettingzoo import ParallelEnv
 
 from ..config import Config
 from ..kernels.grid import N_ACTIONS
-from .game import Game, resolve_config
+from .game import make_game, resolve_config
 from .render import Viewer, render_game
 
 
@@ -24,6 +24,11 @@ class MiniBotsParallelEnv(ParallelEnv):
     ``observe_positions=True`` an observation is instead every robot's (x, y) in cm, the
     robot's own first. Rewards, terminations and the step limit are the training rules
     of ``config`` (scenario, reward, env switches, train.max_steps, train.truncation).
+
+    Under ``motion.model: surrogate | ode`` a step is one decision of that motion model
+    (``motion_game.MotionGame``): positions are continuous centres (the state's x, y
+    their nearest lattice point), infos add the pose ``x_cm``, ``y_cm``, ``psi_rad`` and
+    the episode time ``time_s``, and the step limit is motion.max_decisions.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "name": "minibots_v0",
@@ -34,7 +39,7 @@ class MiniBotsParallelEnv(ParallelEnv):
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode = {render_mode!r}: expected None, 'human' or "
                              f"'rgb_array'")
-        self.game = Game(resolve_config(config, "f"))
+        self.game = make_game(resolve_config(config, "f"))
         self.render_mode = render_mode
         self.observe_positions = observe_positions
         self.possible_agents = [f"robot_{i}" for i in range(self.game.robots)]
@@ -98,9 +103,7 @@ class MiniBotsParallelEnv(ParallelEnv):
         return np.concatenate([pos[i], np.delete(pos, i, axis=0).ravel()])
 
     def _info(self, agent: str, failure: list[str]) -> dict:
-        i = self._index[agent]
-        position = (int(self.game.board.x[i]), int(self.game.board.y[i]))
-        return {"state": self.game.state(i), "position": position, "failure": failure}
+        return {**self.game.info(self._index[agent]), "failure": failure}
 
     def render(self):
         """An RGB frame (rgb_array), or the frame drawn in a matplotlib window (human)."""

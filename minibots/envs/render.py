@@ -57,12 +57,13 @@ class Canvas:
                 self.img[max(r - 1, 0):r + 1, max(c - 1, 0):c + 1] = rgb
 
 
-def frame(cell: np.ndarray, positions: np.ndarray, trails: list[list[tuple[int, int]]],
+def frame(cell: np.ndarray, positions: np.ndarray, trails: list[list[tuple[float, float]]],
           parked: np.ndarray) -> np.ndarray:
     """An H x W x 3 uint8 picture of the board: grid every 5 cm, zone, goals, trails and
     robots as 5 cm discs in their goal's colour (paler once parked).
 
-    cell: the World's (robots, size, size) cell codes; positions: (robots, 2) in cm.
+    cell: the World's (robots, size, size) cell codes; positions: (robots, 2) in cm,
+    lattice points or the continuous centres of the physical motion models.
     """
     size = cell.shape[1]
     canvas = Canvas(size)
@@ -115,7 +116,7 @@ def render_game(game, render_mode: str | None, viewer: Viewer, fps: float):
     """An environment's render(): the frame (rgb_array), or None after showing it (human)."""
     if render_mode is None:
         return None
-    img = frame(game.world.cell, game.positions(), game.trails, game.board.parked)
+    img = frame(game.world.cell, game.positions(), game.trails, game.parked)
     if render_mode == "rgb_array":
         return img
     viewer.show(img, fps)

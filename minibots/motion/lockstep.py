@@ -168,12 +168,14 @@ def play(q: np.ndarray, rng: np.ndarray, world: World, rules: Rules, geo: Geomet
 
 
 class Recorder:
-    """Centre paths of the first ``episodes`` test episodes of every run, one point per
-    decision (and the start); what ``minibots plot trajectories --motion`` draws."""
+    """Centre paths and rewards of the first ``episodes`` test episodes of every run, one
+    point per decision (and the start); what ``minibots plot trajectories --motion`` draws
+    and ``minibots plot animate --motion`` replays."""
 
     def __init__(self, runs: int, robots: int, episodes: int):
         self.episodes = episodes
         self.paths: dict[tuple[int, int], list[np.ndarray]] = {}
+        self.rewards: dict[tuple[int, int], list[np.ndarray]] = {}
         self.flags = np.zeros((runs, episodes), np.int64)
         self.robot_flags = np.zeros((runs, episodes, robots), np.int64)
         self.arrival = np.full((runs, episodes, robots), -1, np.int64)
@@ -186,10 +188,12 @@ class Recorder:
         fresh = slots.fresh.any(axis=2)
         for r, p, e in self._watched(slots, fresh):
             self.paths[(r, e)] = [np.stack([slots.x[r, p], slots.y[r, p]])]
+            self.rewards[(r, e)] = []
 
     def end(self, slots, live_before) -> None:
         for r, p, e in self._watched(slots, live_before):
             self.paths[(r, e)].append(np.stack([slots.x[r, p], slots.y[r, p]]))
+            self.rewards[(r, e)].append(slots.reward[r, p].copy())
             t = len(self.paths[(r, e)]) - 1
             self.arrival[r, e][slots.arrived[r, p] & (self.arrival[r, e] < 0)] = t
             if not slots.live[r, p]:
@@ -197,18 +201,22 @@ class Recorder:
                 self.robot_flags[r, e] = slots.fail[r, p]
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """xs, ys (runs, episodes, longest + 1, robots; NaN-padded), steps, flags,
+        """xs, ys (runs, episodes, longest + 1, robots; NaN-padded), rewards (runs,
+        episodes, longest, robots; of each decision, 0 when parked), steps, flags,
         robot_flags, arrival (the decision a robot reached its goal in, -1 if not)."""
         runs, episodes, robots = self.robot_flags.shape
         longest = max((len(v) for v in self.paths.values()), default=1)
         xs = np.full((runs, episodes, longest, robots), np.nan)
         ys = xs.copy()
+        rewards = np.zeros((runs, episodes, longest - 1, robots))
         steps = np.zeros((runs, episodes), np.int64)
         for (r, e), points in self.paths.items():
             a = np.stack(points)          # (decisions + 1, 2, robots)
             xs[r, e, :len(a)], ys[r, e, :len(a)] = a[:, 0], a[:, 1]
             steps[r, e] = len(a) - 1
-        return {"xs": xs, "ys": ys, "steps": steps, "flags": self.flags,
+            if steps[r, e]:
+                rewards[r, e, :steps[r, e]] = np.stack(self.rewards[(r, e)])
+        return {"xs": xs, "ys": ys, "rewards": rewards, "steps": steps, "flags": self.flags,
                 "robot_flags": self.robot_flags, "arrival": self.arrival}
 
 
