@@ -7,17 +7,19 @@ step counter, and a side panel with each robot's tabular state (the distance cla
 its nearest robot, the gradient sign) and the reward it just received. The last frame
 is held (END_HOLD_S) with the outcome written on it: success, or the failure's causes.
 
+``motion`` names the recording: ``grid`` (one lattice move per frame), or ``surrogate`` /
+``ode``, whose ``DIR/test_episodes_<motion>.npz`` (``minibots evaluate --motion M
+--record N``) holds the continuous centres once per decision: one frame per decision, the
+discs at those centres, the counter showing the decision and the episode time (s).
+
 Like ``minibots.plots`` this never runs a kernel (and imports neither numba nor
 ``minibots.kernels``): the state of every frame is recomputed from the recorded
-positions by the rules of method.md 4.2 (the distance classes' bounds are copied from
+positions by the rules of method.md 4.2 (on continuous centres under the physical motion
+models, as physics.md section 8; the distance classes' bounds are copied from
 ``minibots.world``, and the tests check the copy and the states against the kernels).
 
 Outputs: a GIF (matplotlib's PillowWriter), an MP4 (FFMpegWriter, when ffmpeg is on the
 PATH) and / or one PNG per frame (``--frames DIR``), each written atomically.
-
-``motion`` names how robots move between recorded steps; only ``grid`` (one lattice
-move per frame) exists so far. The physics-driven motion models add frames between the
-steps (``Frames``: positions, the step each frame shows, its label).
 """
 
 from __future__ import annotations
@@ -30,15 +32,15 @@ import numpy as np
 
 from .atomic import atomic_dir, atomic_file, check_writable
 from .errors import MinibotsError
-from .evaluate import ALGORITHM_LABELS, CAUSE_LABELS, RECORDING_FILE
+from .evaluate import ALGORITHM_LABELS, CAUSE_LABELS, recording_file
 from .plots import DPI, _draw_board, load_recording, robot_colour
 
 ANIMATION_SIZE = (8.0, 5.0)        # inches at plots.DPI: 800 x 500 pixels
 FPS = 5.0
 END_HOLD_S = 2.0                   # the last frame (success or failure) is held this long
 TRAIL_STEPS = 8                    # a trail fades out over this many steps
-MOTIONS = ("grid",)
-LATER_MOTIONS = ("surrogate", "ode")   # the physics motion models (not available yet)
+TRAIL_DECISIONS = 60               # ... or decisions (about 3 mm each) of surrogate / ode
+MOTIONS = ("grid", "surrogate", "ode")
 OUT_FORMATS = (".gif", ".mp4")
 FRAME_NAME = "frame_{:04d}.png"
 EPISODE_CHOICES = ("first-success", "first-failure")
@@ -56,15 +58,18 @@ SUCCESS_COLOUR = "#1e8449"
 class Episode:
     """One recorded test episode and the state of every robot at every step.
 
-    Arrays are indexed (step, robot), step 0 the start and ``steps`` the last one.
+    Arrays are indexed (step, robot), step 0 the start and ``steps`` the last one; under
+    a physical motion model a step is a decision.
     """
 
     rec: dict                 # the whole recording (board geometry, labels)
+    motion: str               # grid, surrogate or ode
+    decision_s: float         # a decision's period (s); 0 on grid
     run: int
     episode: int
     steps: int
-    xs: np.ndarray            # int (steps + 1, robots): lattice positions, cm
-    ys: np.ndarray
+    xs: np.ndarray            # (steps + 1, robots): lattice positions (int) or centres
+    ys: np.ndarray            # (float, physical motion models), cm
     rewards: np.ndarray       # float (steps, robots): reward of step t + 1 (0 when parked)
     arrival: np.ndarray       # int (robots,): step at which a robot parked, -1 if never
     robot_causes: list[list[str]]   # each robot's failure causes (cause names)
@@ -77,6 +82,17 @@ class Episode:
     @property
     def robots(self) -> int:
         return self.xs.shape[1]
+
+    @property
+    def unit(self) -> str:
+        """What one frame advances: step (grid) or decision."""
+        return "step" if self.motion == "grid" else "decision"
+
+    def span(self, t: int) -> str:
+        """'step t', or 'decision t (time s)'."""
+        if self.motion == "grid":
+            return f"step {t}"
+        return f"decision {t} ({t * self.decision_s:.1f} s)"
 
     @property
     def success(self) -> bool:
@@ -105,10 +121,11 @@ def episode_states(xs: np.ndarray, ys: np.ndarray, arrival: np.ndarray,
     The distances after step t count the robots parked before it (arrived at a step
     < t): a pair of parked robots never counts, a parked robot counts as an obstacle
     if ``parked_obstacles``. The gradient is the sign of the change of that distance over
-    the step, 0 at the start, and stays what it was once a robot has parked.
+    the step, 0 at the start, and stays what it was once a robot has parked. Positions
+    are lattice points or continuous centres (cm).
     """
     T1, n = xs.shape
-    x, y = xs.astype(np.int64), ys.astype(np.int64)
+    x, y = xs.astype(np.float64), ys.astype(np.float64)
     d2 = np.full((T1, n), np.inf)
     g = np.zeros((T1, n), np.int64)
     for t in range(T1):
@@ -155,7 +172,7 @@ def select_episode(rec: dict, run: int, which: str | int) -> tuple[int, int, str
     what was asked. ``which`` is an index into run ``run``'s recorded episodes, or
     first-success / first-failure: the first such episode of run ``run``, else of the
     runs after it (then the note says so), else episode 0 of run ``run``."""
-    file = rec.get("file", RECORDING_FILE)
+    file = rec.get("file", recording_file())
     runs, recorded = rec["steps"].shape
     if not 0 <= run < runs:
         raise MinibotsError(f"--run {run}: {file} holds runs 0..{runs - 1}")
@@ -187,20 +204,30 @@ def select_episode(rec: dict, run: int, which: str | int) -> tuple[int, int, str
     return run, e, ""
 
 
-def load_episode(run_dir: Path, run: int = 0, episode: str | int = 0) -> tuple[Episode, str]:
-    """Recorded episode ``episode`` (see select_episode) of run ``run`` of DIR, with the
-    states of every step; and select_episode's note."""
-    rec = load_recording(run_dir)
-    rec["file"] = str(Path(run_dir) / RECORDING_FILE)
+def load_episode(run_dir: Path, run: int = 0, episode: str | int = 0,
+                 motion: str = "grid") -> tuple[Episode, str]:
+    """Recorded episode ``episode`` (see select_episode) of run ``run`` of DIR's
+    recording under ``motion``, with the states of every step; and select_episode's
+    note."""
+    check_motion(motion)
+    rec = load_recording(run_dir, motion)
+    rec["file"] = str(Path(run_dir) / recording_file(motion))
+    physical = motion != "grid"
+    if physical and "decision_s" not in rec:
+        raise MinibotsError(f"{rec['file']} holds no decision period or rewards (an older "
+                            f"recording): rerun `minibots evaluate --run {run_dir} --out "
+                            f"FILE.csv --motion {motion} --record 4`")
     run, e, note = select_episode(rec, run, episode)
     T = int(rec["steps"][run, e])
-    xs = rec["xs"][run, e, :T + 1].astype(np.int64)
-    ys = rec["ys"][run, e, :T + 1].astype(np.int64)
+    dtype = np.float64 if physical else np.int64
+    xs = rec["xs"][run, e, :T + 1].astype(dtype)
+    ys = rec["ys"][run, e, :T + 1].astype(dtype)
     arrival = rec["arrival"][run, e].astype(np.int64)
     d2, g = episode_states(xs, ys, arrival, _parked_obstacles(run_dir))
     step_bit = dict(zip(rec["causes"].tolist(), rec["cause_bits"].tolist()))["step_limit"]
     ep = Episode(
-        rec=rec, run=run, episode=e, steps=T, xs=xs, ys=ys,
+        rec=rec, motion=motion, decision_s=float(rec["decision_s"]) if physical else 0.0,
+        run=run, episode=e, steps=T, xs=xs, ys=ys,
         rewards=rec["rewards"][run, e, :T].astype(np.float64), arrival=arrival,
         robot_causes=[_causes(rec, int(f)) for f in rec["robot_flags"][run, e]],
         step_limit=bool(rec["flags"][run, e] & step_bit), nearest=np.sqrt(d2),
@@ -209,17 +236,19 @@ def load_episode(run_dir: Path, run: int = 0, episode: str | int = 0) -> tuple[E
 
 
 def outcome(ep: Episode, short: bool = False) -> str:
-    """One line: success in T steps, or each failing robot with its causes (short: the
-    causes alone)."""
+    """One line: success in T steps (decisions), or each failing robot with its causes
+    (short: the causes alone)."""
+    count = f"{ep.steps} {ep.unit}s"
     if ep.success:
-        return (f"success in {ep.steps} steps" if short else
-                f"success: every robot parked on its goal in {ep.steps} steps")
+        took = count if ep.motion == "grid" else f"{count} ({ep.steps * ep.decision_s:.1f} s)"
+        return (f"success in {took}" if short else
+                f"success: every robot parked on its goal in {took}")
     if short:
         causes = dict.fromkeys(c for r in ep.robot_causes for c in r)
         if ep.step_limit:
             causes["step_limit"] = None
-        return f"failed at step {ep.steps}: " + ", ".join(CAUSE_LABELS.get(c, c)
-                                                          for c in causes)
+        return f"failed at {ep.span(ep.steps)}: " + ", ".join(CAUSE_LABELS.get(c, c)
+                                                               for c in causes)
     groups: dict[str, list[int]] = {}
     for i, causes in enumerate(ep.robot_causes):
         if causes:
@@ -228,17 +257,17 @@ def outcome(ep: Episode, short: bool = False) -> str:
              for why, r in groups.items()]
     if ep.step_limit:
         away = np.flatnonzero(ep.arrival < 0) + 1
-        parts.append(f"step limit ({ep.steps} steps), robot{'s' if len(away) > 1 else ''} "
+        parts.append(f"step limit ({count}), robot{'s' if len(away) > 1 else ''} "
                      f"{', '.join(map(str, away))} not home")
-    return f"failed at step {ep.steps}: " + "; ".join(parts)
+    return f"failed at {ep.span(ep.steps)}: " + "; ".join(parts)
 
 
 # ---------------------------------------------------------------- frames
 
 @dataclass
 class Frames:
-    """What each frame shows: robot positions (cm, float), the recorded step whose state
-    and reward the panel shows, and the counter's label."""
+    """What each frame shows: robot positions (cm, float), the recorded step (decision)
+    whose state and reward the panel shows, and the counter's label."""
 
     x: np.ndarray             # (frames, robots)
     y: np.ndarray
@@ -246,21 +275,19 @@ class Frames:
     label: list[str]
 
 
-def frames_for(ep: Episode, motion: str = "grid") -> Frames:
-    """The frames of an episode under a motion model (grid: one per step)."""
-    check_motion(motion)
+def frames_for(ep: Episode) -> Frames:
+    """The frames of an episode: one per recorded step (decision), the start first."""
     steps = np.arange(ep.steps + 1)
-    return Frames(ep.xs.astype(float), ep.ys.astype(float), steps,
-                  [f"step {t} / {ep.steps}" for t in steps])
+    if ep.motion == "grid":
+        labels = [f"step {t} / {ep.steps}" for t in steps]
+    else:
+        labels = [f"decision {t} / {ep.steps}, {t * ep.decision_s:.1f} s" for t in steps]
+    return Frames(ep.xs.astype(float), ep.ys.astype(float), steps, labels)
 
 
 def check_motion(motion: str) -> None:
-    if motion in LATER_MOTIONS:
-        raise MinibotsError(f"--motion {motion}: the physics motion models are not "
-                            f"available yet; only --motion grid (one lattice move per "
-                            f"frame) is")
     if motion not in MOTIONS:
-        raise MinibotsError(f"--motion {motion!r}: expected grid")
+        raise MinibotsError(f"--motion {motion!r}: expected grid, surrogate or ode")
 
 
 # ---------------------------------------------------------------- drawing
@@ -277,6 +304,7 @@ class _Scene:
         from matplotlib.patches import Circle, Rectangle
 
         self.ep, self.frames = ep, frames
+        self.trail = TRAIL_STEPS if ep.motion == "grid" else TRAIL_DECISIONS
         rec, n = ep.rec, ep.robots
         self.fig = fig = Figure(figsize=ANIMATION_SIZE, dpi=DPI)
         width, height = ANIMATION_SIZE
@@ -319,13 +347,14 @@ class _Scene:
         panel.set_axis_off()
         size = 9
         label = ALGORITHM_LABELS.get(str(ep.rec["algorithm"]), str(ep.rec["algorithm"]))
-        panel.text(0, 1, f"{label}, scenario {ep.rec['scenario']}\nrun {ep.run}, greedy test "
-                   f"episode {ep.episode}", fontsize=size + 1, fontweight="bold", va="top",
-                   transform=panel.transAxes, linespacing=1.3)
+        on = "" if ep.motion == "grid" else f" on {ep.motion}"
+        panel.text(0, 1, f"{label}, scenario {ep.rec['scenario']}{on}\nrun {ep.run}, greedy "
+                   f"test episode {ep.episode}", fontsize=size + 1, fontweight="bold",
+                   va="top", transform=panel.transAxes, linespacing=1.3)
         panel.text(0, 0.885, "state and last reward", fontsize=size, fontweight="bold",
                    va="top", transform=panel.transAxes, color="0.25")
         legend = ("nearest robot: near ≤ 6 cm < medium ≤ 10 cm < far\n"
-                  "gradient: sign of its change over the step" if n > 1 else
+                  f"gradient: sign of its change over the {ep.unit}" if n > 1 else
                   "one robot: its state is its position")
         panel.text(0, 0.85, legend, fontsize=size - 1.5, color="0.3", va="top",
                    transform=panel.transAxes, linespacing=1.3)
@@ -356,7 +385,7 @@ class _Scene:
         if ep.failed(t)[i]:
             status = "failed: " + ", ".join(CAUSE_LABELS.get(c, c) for c in ep.robot_causes[i])
         elif ep.parked(t)[i]:
-            status = (f"parked (step {ep.arrival[i]})" if t > ep.arrival[i]
+            status = (f"parked ({ep.unit} {ep.arrival[i]})" if t > ep.arrival[i]
                       else "arrived at its goal")
         elif ep.step_limit and t == ep.steps:
             status = "stopped: step limit"
@@ -370,8 +399,10 @@ class _Scene:
             g = int(ep.gradient[t, i])
             lines = [near, f"gradient {g:+d} ({GRADIENT_WORDS[g]})" if g else
                      f"gradient  0 ({GRADIENT_WORDS[g]})"]
-        else:
+        elif ep.motion == "grid":
             lines = [f"at ({ep.xs[t, i]}, {ep.ys[t, i]})"]
+        else:
+            lines = [f"at ({ep.xs[t, i]:.1f}, {ep.ys[t, i]:.1f}) cm"]
         moved = t > 0 and not (ep.arrival[i] >= 0 and ep.arrival[i] < t)
         lines.append(f"reward {ep.rewards[t - 1, i]:+.2f}" if moved else "reward  -")
         return head, "\n".join(lines)
@@ -385,13 +416,13 @@ class _Scene:
             x, y = fr.x[k, i], fr.y[k, i]
             self.discs[i].center = (x, y)
             self.numbers[i].set_position((x, y))
-            first = max(0, k - TRAIL_STEPS)
+            first = max(0, k - self.trail)
             px, py = fr.x[first:k + 1, i], fr.y[first:k + 1, i]
             segments = [((px[s], py[s]), (px[s + 1], py[s + 1])) for s in range(len(px) - 1)]
             age = np.arange(len(segments))[::-1]        # 0 = the newest segment
             colour = to_rgba(robot_colour(i))
             self.trails[i].set_segments(segments)
-            self.trails[i].set_color([(*colour[:3], 0.85 * (1 - a / TRAIL_STEPS))
+            self.trails[i].set_color([(*colour[:3], 0.85 * (1 - a / self.trail))
                                       for a in age])
             self.discs[i].set_alpha(0.55 if ep.parked(t)[i] and t > ep.arrival[i] else 0.9)
             head, body = self._robot_text(i, t)
@@ -497,12 +528,13 @@ def animate(run_dir: Path, out: Path | None = None, episode: str | int = 0, run:
             motion: str = "grid", frames_dir: Path | None = None,
             fps: float = FPS) -> Animation:
     """Animate recorded test episode ``episode`` (an index, first-success or
-    first-failure) of run ``run`` of DIR into ``out`` (.gif, .mp4) and / or one PNG per
-    frame into ``frames_dir``; the last frame is held END_HOLD_S seconds in ``out``."""
+    first-failure) of run ``run`` of DIR's recording under ``motion`` (grid, surrogate,
+    ode) into ``out`` (.gif, .mp4) and / or one PNG per frame into ``frames_dir``; the
+    last frame is held END_HOLD_S seconds in ``out``."""
     check_motion(motion)
     check_outputs(out, frames_dir, fps)
-    ep, note = load_episode(run_dir, run, episode)
-    frames = frames_for(ep, motion)
+    ep, note = load_episode(run_dir, run, episode, motion)
+    frames = frames_for(ep)
     scene = _Scene(ep, frames)
     count = len(frames.step)
     written = []

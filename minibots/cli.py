@@ -188,8 +188,9 @@ def evaluate(
     record: Optional[int] = typer.Option(None, help="Test episodes per run whose paths are "
                                          "saved, with the nearest-robot distances of all "
                                          "successful ones, to DIR/test_episodes.npz for "
-                                         "`minibots plot trajectories` and `plot "
-                                         "neighbours` (default 10 on grid, 0 on surrogate / "
+                                         "`minibots plot trajectories`, `plot animate` and "
+                                         "`plot neighbours` (default 10 on grid, 0 on "
+                                         "surrogate / "
                                          "ode, whose paths go to "
                                          "DIR/test_episodes_<motion>.npz, one point per "
                                          "decision; 0: write nothing into the run "
@@ -386,18 +387,22 @@ def plot_sweep(
 @plot_app.command("animate")
 def plot_animate(
     run_dir: Path = typer.Argument(..., metavar="DIR", help="Run directory evaluated by "
-                                   "`minibots evaluate` (its test_episodes.npz)."),
+                                   "`minibots evaluate` (its test_episodes.npz, or "
+                                   "test_episodes_<motion>.npz)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Animation to write: "
                                        ".gif, or .mp4 (needs ffmpeg)."),
     episode: str = typer.Option("0", help="Recorded test episode: its index in --run, "
                                 "or first-success / first-failure (the first such of "
                                 "--run, else of the next runs, else episode 0)."),
     run: int = typer.Option(0, "--run", "--run-index", help="Which run's episodes."),
-    motion: str = typer.Option("grid", help="How robots move between steps: grid (one "
-                               "lattice move per frame; the physics models come later)."),
+    motion: str = typer.Option("grid", help="Which recording: grid (test_episodes.npz, "
+                               "one lattice move per frame), or surrogate / ode "
+                               "(test_episodes_<motion>.npz of `minibots evaluate --motion "
+                               "M --record N`: one frame per decision, the robots at their "
+                               "continuous centres, the time in s)."),
     frames: Optional[Path] = typer.Option(None, "--frames", help="Also (or instead) write "
                                           "one PNG per frame into this directory."),
-    fps: float = typer.Option(5.0, help="Frames (steps) per second."),
+    fps: float = typer.Option(5.0, help="Frames (steps or decisions) per second."),
 ) -> None:
     """Animate a recorded greedy test episode: robots, trails, states and rewards."""
     from .animate import animate

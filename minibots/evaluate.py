@@ -35,7 +35,7 @@ import numpy as np
 
 from . import seeding
 from .atomic import check_writable, write_file
-from .config import Config, load_config
+from .config import Config, decision_seconds, load_config
 from .errors import MinibotsError
 
 REQUIRED_FILES = ("config.yaml", "tables.npz", "summary.json")
@@ -500,6 +500,7 @@ def recording_arrays(ev: Evaluation) -> dict[str, np.ndarray]:
         "neighbour_sum": rec.neighbour_sum, "neighbour_count": rec.neighbour_count,
         "successes": rec.stats[:, 1].astype(np.int64),
         "motion": np.str_(ev.motion),
+        **({} if ev.motion == "grid" else {"decision_s": np.float64(decision_seconds(c))}),
     }
 
 

@@ -1,6 +1,7 @@
 """minibots plot animate: a tiny trained and evaluated run renders a GIF with one frame per
 step of the expected size, frames that differ, a failure frame unlike a success's, PNG
-frames, the states the kernels would encode, and clean errors."""
+frames, the states the kernels would encode, and clean errors; a surrogate evaluation's
+recording renders one frame per decision at the continuous centres."""
 
 from __future__ import annotations
 
@@ -160,10 +161,11 @@ def test_missing_recording_and_bad_options(runs, tmp_path, monkeypatch):
     assert str(trained_only / ev.RECORDING_FILE) in proc.stderr
     assert f"minibots evaluate --run {trained_only}" in proc.stderr
     known = runs["known"]
-    assert_error(invoke(known, "--out", out, "--motion", "surrogate"), "surrogate",
-                 "not available yet")
-    assert_error(invoke(known, "--out", out, "--motion", "ode"), "ode", "not available yet")
-    assert_error(invoke(known, "--out", out, "--motion", "walk"), "--motion", "grid")
+    assert_error(invoke(known, "--out", out, "--motion", "surrogate"),
+                 "test_episodes_surrogate.npz is missing", "--motion surrogate --record")
+    assert_error(invoke(known, "--out", out, "--motion", "ode"), "test_episodes_ode.npz")
+    assert_error(invoke(known, "--out", out, "--motion", "walk"), "--motion",
+                 "grid, surrogate or ode")
     assert_error(invoke(known, "--out", out, "--episode", 2), "--episode 2",
                  "2 recorded episodes", "--record")
     assert_error(invoke(known, "--out", out, "--episode", "best"), "first-success")
@@ -236,3 +238,124 @@ def test_episode_states_without_parked_obstacles():
     assert d2[:, 1].tolist() == [100, 81, 64, 49] and g[:, 1].tolist() == [0, -1, -1, -1]
     assert an.distance_class(np.array([25, 36, 37, 100, 101, np.inf])).tolist() == [
         0, 0, 1, 1, 2, 2]
+
+
+# ------------------------------------------------------------------ physical motion models
+
+@pytest.fixture(scope="module")
+def surrogate_run(tmp_path_factory):
+    """A tiny grid-trained scenario a run whose test was recorded under surrogate (2
+    episodes of each run, at most 15 decisions each)."""
+    from conftest import TINY
+
+    base = tmp_path_factory.mktemp("animate_surrogate")
+    run = base / "run"
+    proc = run_cli("train", "-c", write_yaml(base / "cfg.yaml", {"scenario": "a"}), "-o", run,
+                   "-q", *sets(TINY))
+    assert proc.returncode == 0, proc.stderr
+    proc = run_cli("evaluate", "--run", run, "--motion", "surrogate", "--record", 2,
+                   "--episodes", 2, "--out", base / "table.csv", "-q",
+                   *sets(["motion.max_decisions=15"]))
+    assert proc.returncode == 0, proc.stderr
+    return run
+
+
+def test_surrogate_recording_animates_one_frame_per_decision(surrogate_run, tmp_path):
+    rec = ev_recording_of(surrogate_run, "surrogate")
+    decisions = int(rec["steps"][0, 1])
+    gif, frames = tmp_path / "s.gif", tmp_path / "frames"
+    result = invoke(surrogate_run, "--motion", "surrogate", "--episode", 1, "--out", gif,
+                    "--frames", frames)
+    assert result.exit_code == 0, result.output
+    assert result.stdout.startswith(f"run 0, episode 1, {decisions + 1} frames: ")
+    images, durations = gif_frames(gif)
+    assert len(images) == decisions + 1 and decisions >= 1
+    assert durations[-1] == 200 * round(an.END_HOLD_S * an.FPS)   # the end is held
+    assert sorted(p.name for p in frames.iterdir()) == [an.FRAME_NAME.format(k)
+                                                        for k in range(decisions + 1)]
+    for image in (images[0], images[-1]):
+        assert image.shape == (PIXELS[1], PIXELS[0], 3)
+        assert len(np.unique(image.reshape(-1, 3), axis=0)) > 20       # not blank
+        for i in range(4):
+            assert colour_pixels(image, an.robot_colour(i)) > 200, f"robot {i + 1}"
+    assert not np.array_equal(images[0], images[-1])
+    ep, _ = an.load_episode(surrogate_run, 0, 1, "surrogate")
+    fr = an.frames_for(ep)
+    assert fr.label[0] == f"decision 0 / {decisions}, 0.0 s"
+    assert fr.label[-1] == f"decision {decisions} / {decisions}, {2.0 * decisions:.1f} s"
+    assert (fr.x[1:] != np.round(fr.x[1:])).any()                   # continuous centres
+    np.testing.assert_array_equal(fr.x, rec["xs"][0, 1, :decisions + 1])
+    took = f"{decisions} decisions ({2.0 * decisions:.1f} s)"
+    assert an.outcome(ep) == f"success: every robot parked on its goal in {took}" if (
+        ep.success) else an.outcome(ep).startswith(
+            f"failed at decision {decisions} ({2.0 * decisions:.1f} s): ")
+
+
+def test_surrogate_states_and_rewards_are_the_kernels(surrogate_run):
+    """Every recorded decision's nearest distances (continuous centres) are the motion
+    kernels' own; its rewards are the kernels': L on arrival, -L for a failed robot (and
+    at the step limit), 0 when parked, else minus the step cost and proximity term."""
+    from minibots.config import load_config
+    from minibots.motion.kernels import nearest_d2
+    from minibots.world import build_rules, build_world_for
+
+    cfg = load_config(surrogate_run / "config.yaml")
+    world, rules = build_world_for(cfg), build_rules(cfg)
+    rec = ev_recording_of(surrogate_run, "surrogate")
+    checked = 0
+    for r in range(2):
+        for e in range(2):
+            ep, _ = an.load_episode(surrogate_run, r, e, "surrogate")
+            for t in range(ep.steps + 1):
+                d2 = np.zeros(ep.robots)
+                nearest_d2(world, rules, ep.xs[t], ep.ys[t], ep.parked(t - 1), d2)
+                d2 = np.where(d2 == world.no_neighbour, np.inf, d2)
+                np.testing.assert_allclose(ep.nearest[t] ** 2, d2, rtol=1e-12)
+                if t:
+                    reward = ep.rewards[t - 1]
+                    failed, before = ep.failed(t), ep.parked(t - 1)
+                    arrived = ep.parked(t) & ~before
+                    assert (reward[failed] == -1000.0).all()
+                    assert (reward[arrived] == 1000.0).all() and (reward[before] == 0).all()
+                    rest = reward[~(failed | arrived | before)]
+                    if ep.step_limit and t == ep.steps:     # train.truncation: fail
+                        assert (rest == -1000.0).all()
+                    else:
+                        assert ((-1.5 * 1.0 - 0.5 <= rest) & (rest <= -0.5)).all(), rest
+                checked += 1
+            assert rec["motion"] == "surrogate" and float(rec["decision_s"]) == 2.0
+    assert checked > 8
+
+
+def test_surrogate_animation_reads_files_only(surrogate_run, tmp_path):
+    import subprocess
+    import sys
+
+    code = f"""
+import sys
+from pathlib import Path
+from minibots import animate
+t = Path({str(tmp_path)!r})
+animate.animate(Path({str(surrogate_run)!r}), t / "a.gif", motion="surrogate")
+print(sorted(m for m in sys.modules if m == "numba" or m.startswith("minibots.kernels")))
+"""
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "[]" and (tmp_path / "a.gif").stat().st_size > 1000
+    # a recording without the decision period (written before it was recorded) is refused
+    old = tmp_path / "old"
+    old.mkdir()
+    for name in ("config.yaml", "summary.json", "curve.csv"):
+        (old / name).write_bytes((surrogate_run / name).read_bytes())
+    arrays = {k: v for k, v in ev_recording_of(surrogate_run, "surrogate").items()
+              if k != "decision_s"}
+    np.savez(old / "test_episodes_surrogate.npz", **arrays)
+    assert_error(invoke(old, "--motion", "surrogate", "--out", tmp_path / "x.gif"),
+                 "holds no decision period", "--motion surrogate --record")
+
+
+def ev_recording_of(run_dir: Path, motion: str) -> dict:
+    from minibots.plots import load_recording
+
+    return load_recording(run_dir, motion)
