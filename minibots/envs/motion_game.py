@@ -82,7 +82,7 @@ class MotionGame:
         moving = ~self.done
         s.action[0, 0] = check_actions(actions, self.robots)
         begin_decisions(self.q, self.world, self.rules, self.geo, self.rng, s, 0, False,
-                        m.moving, self.counters)
+                        m.moving, self.counters)      # last_episode 0: the live one only
         m.command(s.chi)
         lockstep.play_decision(m, self.world, self.rules, self.geo, s, self.checks)
         end_decisions(self.q, self.world, self.rules, self.geo, self.rng, s, False,
