@@ -370,16 +370,39 @@ def test_surrogate_training_resumes_bit_identically():
     assert np.abs(whole.q).sum() > 0
 
 
-def test_surrogate_check_skipping_changes_no_event():
+def _target_policy(world, runs, seed, code):
+    """Tables steering every robot towards its nearest cell of ``code`` (own goal, zone,
+    another robot's goal) in every distance class and gradient; noise breaks ties."""
+    n, size = world.cell.shape[0], world.size
+    q = np.random.default_rng(seed).normal(scale=0.1, size=(runs, n, size * size, 9, 2, 8))
+    for i in range(n):
+        cells = np.argwhere(world.cell[i] == code)
+        for x in range(size):
+            for y in range(size):
+                tx, ty = cells[np.argmin(np.hypot(*(cells - (x, y)).T))]
+                a = round(math.degrees(math.atan2(ty - y, tx - x)) / 45.0) % 8
+                q[:, i, x * size + y, :, :, a] += 1.0
+    return q.reshape(runs, n, world.n_states, 2, 8)
+
+
+@pytest.mark.parametrize("policy, scenario", [("up-right", "a"), ("own_goal", "a"),
+                                              ("zone", "a"), ("other_goal", "b")])
+def test_surrogate_check_skipping_changes_no_event(policy, scenario):
     """Advancing several check intervals at once where no check can fire gives the
     events, times and paths of checking after every interval (jump bound huge: every
     horizon is 1 interval)."""
     from minibots.motion import surrogate
 
-    cfg = from_dict({"scenario": "a", "motion": {"model": "surrogate", "max_decisions": 150}})
+    cfg = from_dict({"scenario": scenario,
+                     "motion": {"model": "surrogate", "max_decisions": 150}})
     world = build_world_for(cfg)
-    q = np.random.default_rng(4).normal(size=(2, 4, world.n_states, 2, 8))
-    q[:, :, :, :, 1] += 0.8   # mostly up-right: robots meet, leave the board, park
+    if policy == "up-right":   # robots meet, leave the board, park
+        q = np.random.default_rng(4).normal(size=(2, 4, world.n_states, 2, 8))
+        q[:, :, :, :, 1] += 0.8
+    else:                      # arrivals, zone and other-goal failures
+        from minibots.kernels import grid
+
+        q = _target_policy(world, 2, 4, getattr(grid, policy.upper()))
     out = []
     for dense in (False, True):
         mover_of = lockstep.make_mover
@@ -398,5 +421,10 @@ def test_surrogate_check_skipping_changes_no_event():
     for sparse_row, dense_row in zip(*out):
         for key, value in sparse_row.items():
             assert value == pytest.approx(dense_row[key], rel=1e-9, nan_ok=True), key
-    assert sum(r["collision_rate"] + r["off_board_rate"] for r in out[0]) > 0
-    assert sum(r["success_rate"] + r["truncation_rate"] for r in out[0]) > 0
+    if policy == "up-right":
+        assert sum(r["collision_rate"] + r["off_board_rate"] for r in out[0]) > 0
+        assert sum(r["success_rate"] + r["truncation_rate"] for r in out[0]) > 0
+    else:
+        event = {"own_goal": "success_rate", "zone": "zone_rate",
+                 "other_goal": "other_goal_rate"}[policy]
+        assert sum(r[event] for r in out[0]) > 0

@@ -4,6 +4,8 @@ Numba's built-in ``np.random`` is one stream per thread, so results would depend
 scheduling; every run instead owns its own state array, advanced only by its own kernel.
 """
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -55,3 +57,53 @@ def below(s, n):
 def coin(s):
     """A fair bit: True with probability 1/2 (the top bit)."""
     return (next_u64(s) >> np.uint64(63)) == np.uint64(1)
+
+
+def _ziggurat_tables(layers: int = 128, r: float = 3.442619855899, v: float = 9.91256303526217e-3):
+    """Marsaglia & Tsang's ziggurat for the standard normal (J. Stat. Softw. 5(8), 2000):
+    layer widths X, fast-accept ratios K and density values F of ``layers`` strips of
+    area v, the base strip (layer 0) holding the tail beyond r."""
+    f = lambda x: np.exp(-0.5 * x * x)   # noqa: E731 (the unnormalised density)
+    X = np.zeros(layers)
+    F = np.zeros(layers)
+    K = np.zeros(layers)
+    X[0] = v / f(r)
+    X[-1] = r
+    F[0], F[-1] = 1.0, f(r)
+    K[0] = r / X[0]
+    edge = r
+    for i in range(layers - 2, 0, -1):
+        inner = np.sqrt(-2.0 * np.log(v / edge + f(edge)))
+        K[i + 1] = inner / edge
+        X[i] = inner
+        F[i] = f(inner)
+        edge = inner
+    return X, K, F
+
+
+ZIG_X, ZIG_K, ZIG_F = _ziggurat_tables()
+ZIG_R = ZIG_X[-1]                       # where the tail starts
+_ZIG_MASK = np.uint64(ZIG_X.shape[0] - 1)
+_U52 = np.float64(1.0 / 4503599627370496.0)  # 2**-52
+
+
+@njit(**INLINE_JIT)
+def normal(s):
+    """A standard normal draw (ziggurat, 128 layers): the low 7 bits of one output pick
+    the layer, its top 53 bits a signed uniform; about 99 % of draws take one output and
+    no transcendental function."""
+    while True:
+        u = next_u64(s)
+        i = np.int64(u & _ZIG_MASK)
+        w = np.float64(np.int64(u >> np.uint64(11)) - np.int64(4503599627370496)) * _U52
+        x = w * ZIG_X[i]
+        if abs(w) < ZIG_K[i]:
+            return x
+        if i == 0:   # the tail beyond ZIG_R (Marsaglia's exponential method)
+            while True:
+                t = -math.log(1.0 - uniform(s)) / ZIG_R
+                e = -math.log(1.0 - uniform(s))
+                if e + e >= t * t:
+                    return ZIG_R + t if w > 0.0 else -(ZIG_R + t)
+        if ZIG_F[i] + uniform(s) * (ZIG_F[i - 1] - ZIG_F[i]) < math.exp(-0.5 * x * x):
+            return x

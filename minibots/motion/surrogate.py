@@ -16,8 +16,8 @@ an interval. Each robot draws from its own xoshiro256** stream, so results do no
 threads or batching.
 
 A decision (``surrogate_decision``) advances a slot's robots by as many check intervals
-at once as no check could fire in (``_horizon``: no robot can reach the edge of its
-nearest lattice point's cell or of the board, no pair can close to a body diameter, with
+at once as no check could fire in (``_horizon``: no robot can reach a zone or goal cell
+or the edge of the board, no pair can close to a body diameter, with
 margins for the switch jumps), checking after each such advance: the checks fire at the
 intervals they would fire at if made after every interval (tested), at a fraction of the
 cost.
@@ -25,6 +25,7 @@ cost.
 
 from __future__ import annotations
 
+import functools
 import math
 from importlib import resources
 from pathlib import Path
@@ -36,10 +37,10 @@ from .. import seeding
 from ..config import Config, decision_seconds
 from ..errors import MinibotsError
 from ..kernels.options import INLINE_JIT, JIT, PARALLEL_JIT, SERIAL_JIT
-from ..kernels.rng import uniform
+from ..kernels.rng import normal
 from . import calibrate as cal
-from .kernels import begin_run, check_slot, end_run
-from ..kernels.grid import _counts
+from .kernels import begin_run, check_slot, end_run, nearest_point
+from ..kernels.grid import FREE, _counts
 
 SURROGATE_PURPOSE = 4      # seeding purpose of the surrogate's streams
 TRANSLATE, ROTATE = 0, 1   # heading-logic modes (as physics.layout)
@@ -102,12 +103,15 @@ def check_robot(doc: dict, config: Config, where) -> None:
                                 f"(minibots calibrate) and set motion.calibration")
 
 
-@njit(**INLINE_JIT)
-def normal(s):
-    """A standard normal draw (Box-Muller, one of the pair)."""
-    u1 = 1.0 - uniform(s)   # (0, 1]
-    u2 = uniform(s)
-    return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+def _load(path) -> dict:
+    """cal.load, read once per file version (training makes a mover per wave)."""
+    stat = Path(path).stat()
+    return _load_version(str(path), stat.st_mtime_ns, stat.st_size)
+
+
+@functools.lru_cache(maxsize=8)
+def _load_version(path: str, mtime_ns: int, size: int) -> dict:
+    return cal.load(path)
 
 
 @njit(**INLINE_JIT)
@@ -227,6 +231,22 @@ def jump_bound(p: np.ndarray) -> float:
     return float(max(abs(p[b]) + 6 * p[b + 1] + abs(p[b + 2]) + 6 * p[b + 3] for b in bases))
 
 
+def special_reach(world) -> np.ndarray:
+    """(robots, size, size) float: Chebyshev distance, in cells, from every lattice point
+    to the nearest one whose code (zone, a goal) ``place`` reports; a centre within
+    reach - 0.5 - (its offset from its lattice point) cm of its point cannot get there."""
+    cell = world.cell
+    n, size = cell.shape[0], cell.shape[1]
+    grid = np.arange(size)
+    reach = np.full((n, size, size), 2.0 * size)
+    for i in range(n):
+        qx, qy = np.nonzero(cell[i] != FREE)
+        if qx.size:
+            reach[i] = np.maximum(np.abs(grid[:, None, None] - qx),
+                                  np.abs(grid[None, :, None] - qy)).min(axis=2)
+    return reach
+
+
 @njit(**INLINE_JIT)
 def _speed_bound(rate):
     """An upper bound (m/s) on the centre's speed under this decision's rates."""
@@ -269,11 +289,11 @@ def _safe_time(room, rate, chi, psi, mode, moved, lo, hi, reverse, decision_s, j
 
 @njit(**INLINE_JIT)
 def _horizon(world, rules, geo, s, moving, rates, x_m, y_m, chi, psi, mode, moved, r, p,
-             jump, lo, hi, reverse, limit):
+             jump, reach, lo, hi, reverse, limit):
     """Check intervals slot (r, p) can advance with no check able to fire: no moving
-    robot can reach the edge of its nearest lattice point's cell or of the board, and no
-    counted pair can close to a body diameter (2 jumps of margin for each robot that can
-    switch mode, ``_jumps``). At least 1."""
+    robot can reach a lattice cell where ``place`` reports something (``reach``) or the
+    board's edge, and no counted pair can close to a body diameter (2 jumps of margin for
+    each robot that can switch mode, ``_jumps``). At least 1."""
     n = s.x.shape[2]
     step = geo.check_s
     h = limit
@@ -282,7 +302,8 @@ def _horizon(world, rules, geo, s, moving, rates, x_m, y_m, chi, psi, mode, move
             continue
         b = (r * s.x.shape[1] + p) * n + i
         cx, cy = 100.0 * x_m[r, p, i], 100.0 * y_m[r, p, i]
-        d = min(0.5 - abs(cx - math.floor(cx + 0.5)), 0.5 - abs(cy - math.floor(cy + 0.5)),
+        px, py = nearest_point(cx, world.size), nearest_point(cy, world.size)
+        d = min(reach[i, px, py] - 0.5 - max(abs(cx - px), abs(cy - py)),
                 cx - geo.board_lo, geo.board_hi - cx, cy - geo.board_lo, geo.board_hi - cy)
         t = _safe_time(d / 100.0, rates[r, p, i], chi[b], psi[b], mode[b], moved[b], lo, hi,
                        reverse, geo.decision_s, jump)
@@ -312,7 +333,7 @@ def _horizon(world, rules, geo, s, moving, rates, x_m, y_m, chi, psi, mode, move
 
 @njit(**INLINE_JIT)
 def decide_run(world, rules, geo, s, checks, p, srng, active, active3, rates, rates3, chi,
-               x, y, x3, y3, psi, mode, moved, lo, hi, reverse, jump, r):
+               x, y, x3, y3, psi, mode, moved, lo, hi, reverse, jump, reach, r):
     """surrogate_decision for run r alone (it touches only run r's robots)."""
     slots, n = s.x.shape[1], s.x.shape[2]
     first = r * slots * n
@@ -322,7 +343,7 @@ def decide_run(world, rules, geo, s, checks, p, srng, active, active3, rates, ra
         t = 0
         while t < checks:
             h = _horizon(world, rules, geo, s, active3, rates3, x3, y3, chi, psi, mode,
-                         moved, r, k, jump, lo, hi, reverse, checks - t)
+                         moved, r, k, jump, reach, lo, hi, reverse, checks - t)
             for i in range(n):
                 if not active3[r, k, i]:
                     continue
@@ -339,20 +360,21 @@ def decide_run(world, rules, geo, s, checks, p, srng, active, active3, rates, ra
 
 @njit(**JIT)
 def surrogate_decision(world, rules, geo, s, checks, p, srng, active, active3, rates,
-                       rates3, chi, x, y, x3, y3, psi, mode, moved, lo, hi, reverse, jump):
+                       rates3, chi, x, y, x3, y3, psi, mode, moved, lo, hi, reverse, jump,
+                       reach):
     """One decision of every slot: draw the rates, then advance each slot's robots by as
     many check intervals at once as no check could fire in (``_horizon``), checking after
     each advance, so every check fires at the interval it would fire at if made after
     every interval. The travelled distance is the model's own (segments and jumps)."""
     for r in range(s.x.shape[0]):
         decide_run(world, rules, geo, s, checks, p, srng, active, active3, rates, rates3,
-                   chi, x, y, x3, y3, psi, mode, moved, lo, hi, reverse, jump, r)
+                   chi, x, y, x3, y3, psi, mode, moved, lo, hi, reverse, jump, reach, r)
 
 
 @njit(**SERIAL_JIT)
 def play_run(q, world, rules, geo, rng, s, r, last_episode, learn, counters, stats,
              checks, p, srng, active, active3, rates, rates3, chi, x, y, x3, y3, psi,
-             mode, moved, lo, hi, reverse, jump, max_decisions):
+             mode, moved, lo, hi, reverse, jump, reach, max_decisions):
     """surrogate_play for run r alone (q, rng, counters, stats: that run's); returns
     (its episodes ended, whether it has played them all or could not draw a start)."""
     slots, n = s.x.shape[1], s.x.shape[2]
@@ -373,7 +395,7 @@ def play_run(q, world, rules, geo, rng, s, r, last_episode, learn, counters, sta
                     moved[b] = REST
                 chi[b] = s.chi[r, k, i]
         decide_run(world, rules, geo, s, checks, p, srng, active, active3, rates, rates3,
-                   chi, x, y, x3, y3, psi, mode, moved, lo, hi, reverse, jump, r)
+                   chi, x, y, x3, y3, psi, mode, moved, lo, hi, reverse, jump, reach, r)
         ended += end_run(q, world, rules, geo, rng, s, r, learn, counters, stats)
     return ended, False
 
@@ -381,7 +403,7 @@ def play_run(q, world, rules, geo, rng, s, r, last_episode, learn, counters, sta
 @njit(**PARALLEL_JIT)
 def surrogate_play(q, world, rules, geo, rng, s, last_episode, learn, counters, stats,
                    checks, p, srng, active, active3, rates, rates3, chi, x, y, x3, y3, psi,
-                   mode, moved, lo, hi, reverse, jump, max_decisions):
+                   mode, moved, lo, hi, reverse, jump, reach, max_decisions):
     """lockstep.play with the surrogate, fused: up to max_decisions decisions of every
     slot in one call, the runs in parallel (each run's draws and results are those of the
     mover's start / command / advance driven from Python). Returns (episodes ended,
@@ -393,7 +415,7 @@ def surrogate_play(q, world, rules, geo, rng, s, last_episode, learn, counters, 
         ended[r], done[r] = play_run(
             q[r], world, rules, geo, rng[r], s, r, last_episode, learn, counters[r],
             stats[r], checks, p, srng, active, active3, rates, rates3, chi, x, y, x3, y3,
-            psi, mode, moved, lo, hi, reverse, jump, max_decisions)
+            psi, mode, moved, lo, hi, reverse, jump, reach, max_decisions)
     return ended.sum(), done.all()
 
 
@@ -406,7 +428,7 @@ class SurrogateMover:
     def __init__(self, config: Config, shape: tuple[int, ...], seed: int,
                  calibration: dict | None = None):
         path = config.motion.calibration or default_calibration()
-        doc = calibration if calibration is not None else cal.load(path)
+        doc = calibration if calibration is not None else _load(path)
         check_robot(doc, config, path if calibration is None else "the calibration")
         self.params = pack(doc, decision_seconds(config))
         n = int(np.prod(shape))
@@ -425,6 +447,7 @@ class SurrogateMover:
         self.rates3 = self.rates.reshape(tuple(shape) + (9,))
         self.jump = jump_bound(self.params)
         self.x_m, self.y_m = self.x.reshape(shape), self.y.reshape(shape)
+        self.reach = None
 
     def start(self, fresh, x_cm, y_cm, psi_rad) -> None:
         mask = fresh.ravel()
@@ -457,7 +480,14 @@ class SurrogateMover:
                               counters, stats, checks, self.params, self.rng, self.active,
                               self.moving, self.rates, self.rates3, self.chi, self.x, self.y,
                               self.x_m, self.y_m, self.psi, self.mode, self.moved, self.lo,
-                              self.hi, self.reverse, self.jump, max_decisions)
+                              self.hi, self.reverse, self.jump, self._reach(world),
+                              max_decisions)
+
+    def _reach(self, world) -> np.ndarray:
+        """special_reach of the world this mover plays in (computed once)."""
+        if self.reach is None:
+            self.reach = special_reach(world)
+        return self.reach
 
     def decide(self, world, rules, geo, slots, checks) -> None:
         """One decision of every slot with its checks (surrogate_decision), after
@@ -465,4 +495,5 @@ class SurrogateMover:
         surrogate_decision(world, rules, geo, slots, checks, self.params, self.rng,
                            self.active, self.moving, self.rates, self.rates3, self.chi,
                            self.x, self.y, self.x_m, self.y_m, self.psi, self.mode,
-                           self.moved, self.lo, self.hi, self.reverse, self.jump)
+                           self.moved, self.lo, self.hi, self.reverse, self.jump,
+                           self._reach(world))
