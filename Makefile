@@ -30,8 +30,8 @@ test: $(STAMP)  ## Run the test suite without the slow reproduction checks
 test-all: $(STAMP)  ## Run every test, the slow reproduction checks included
 	$(BIN)/pytest -q
 
-bench: $(STAMP)  ## Throughput: training (scenario f, 20 runs x 2,000,000 episodes) and physics (1,000 robots)
-	$(BIN)/minibots bench --physics-robots 1000
+bench: $(STAMP)  ## Throughput: training (scenario f, 20 runs x 2,000,000 episodes; surrogate 5,000) and physics (1,000 robots)
+	$(BIN)/minibots bench --surrogate-episodes 5000 --physics-robots 1000
 
 reproduce: $(STAMP)  ## Regenerate experiments/results (quick profiles; PROFILE=paper for the paper's budgets)
 	bash experiments/reproduce.sh

@@ -10,8 +10,9 @@ from .config import Config, from_dict
 from .train import TrainResult, train
 
 
-def _config(scenario: str, algorithm: str, runs: int, episodes: int, every: int) -> Config:
-    return from_dict({"scenario": scenario, "algorithm": algorithm,
+def _config(scenario: str, algorithm: str, runs: int, episodes: int, every: int,
+            motion: str = "grid") -> Config:
+    return from_dict({"scenario": scenario, "algorithm": algorithm, "motion": {"model": motion},
                       "train": {"runs": runs, "episodes": episodes, "epsilon": {"every": every}},
                       "eval": {"curve_points": 0, "episodes": 1}})
 
@@ -24,8 +25,10 @@ def _rates(result: TrainResult) -> tuple[float, float]:
 
 
 def run_bench(scenario: str, algorithm: str, runs: int, episodes: int, every: int,
-              single_episodes: int) -> Iterator[str]:
-    """Yield report lines: aggregate throughput on all cores, then one run on one thread."""
+              single_episodes: int, surrogate_episodes: int = 0) -> Iterator[str]:
+    """Yield report lines: aggregate throughput on all cores, then one run on one thread,
+    then (surrogate_episodes > 0) training under motion.model surrogate on all cores, the
+    same runs with the schedule scaled to its budget; its robot-steps are decisions."""
     import numba
 
     measured = _config(scenario, algorithm, runs, episodes, every)  # validates the options
@@ -49,5 +52,15 @@ def run_bench(scenario: str, algorithm: str, runs: int, episodes: int, every: in
         eps1, steps1 = _rates(one)
         yield (f"  one thread: {eps1:>10,.0f} episodes/s {steps1 / 1e6:7.1f} M robot-steps/s "
                f"(1 run x {single_episodes:,} episodes, epsilon.every {scaled_every})")
+    if surrogate_episodes:
+        scaled_every = max(1, round(every * surrogate_episodes / episodes))
+        train(_config(scenario, algorithm, 1, 2, 1, "surrogate"))   # compile or load
+        motion = train(_config(scenario, algorithm, runs, surrogate_episodes, scaled_every,
+                               "surrogate"))
+        eps_m, steps_m = _rates(motion)
+        yield (f"  surrogate : {eps_m:>10,.0f} episodes/s {steps_m / 1e6:7.1f} M robot-steps/s "
+               f"({runs} runs x {surrogate_episodes:,} episodes, epsilon.every {scaled_every}, "
+               f"{motion.robot_steps / (motion.episodes_done * runs):.0f} robot-decisions per "
+               f"episode; {steps_m / steps:.2f}x the grid's robot-steps/s)")
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     yield (f"  tables {result.q.nbytes / 2**20:.0f} MB, peak resident memory {peak_mb:.0f} MB")

@@ -135,6 +135,10 @@ def bench(
     every: int = typer.Option(200, help="Episodes between epsilon decays (train.epsilon.every)."),
     single_episodes: int = typer.Option(200_000, help="Episodes of the one-thread, one-run "
                                         "measurement (0 skips it)."),
+    surrogate_episodes: int = typer.Option(0, help="Also train the same runs under "
+                                           "motion.model surrogate for this many episodes "
+                                           "each and compare robot-steps/s (make bench: "
+                                           "5000; 0 skips it)."),
     training: bool = typer.Option(True, "--training/--no-training",
                                   help="Measure training (--no-training: physics only)."),
     physics_robots: int = typer.Option(0, help="Also measure the physics integration with "
@@ -142,13 +146,14 @@ def bench(
                                        "1000; 0 skips it)."),
 ) -> None:
     """Measure training throughput: episodes/s and robot-steps/s, all cores and one thread;
-    optionally the physics integration's robot-substeps/s."""
+    optionally surrogate training and the physics integration's robot-substeps/s."""
     from .bench import run_bench
     from .errors import MinibotsError
 
     try:
         if training:
-            for line in run_bench(scenario, algorithm, runs, episodes, every, single_episodes):
+            for line in run_bench(scenario, algorithm, runs, episodes, every, single_episodes,
+                                  surrogate_episodes):
                 typer.echo(line)
         if physics_robots:
             from .physics.bench import run_physics_bench
