@@ -22,3 +22,13 @@ def states(seed: int, runs: int, purpose: int = TRAIN) -> np.ndarray:
     for r in range(runs):
         out[r] = np.random.SeedSequence(run_seed(seed, r, purpose)).generate_state(4, np.uint64)
     return out
+
+
+def block_states(seed: int, n: int, purpose: int) -> np.ndarray:
+    """n xoshiro256** states (n, 4) from one SeedSequence: for the many short-lived
+    streams of a motion model's robots, where a sequence per stream costs more than the
+    work it seeds."""
+    words = np.random.SeedSequence(seed, spawn_key=(purpose,)).generate_state(4 * n, np.uint64)
+    words = words.reshape(n, 4)
+    words[~words.any(axis=1), 0] = 1   # the all-zero state never leaves zero
+    return words

@@ -227,6 +227,26 @@ class Xoshiro:
         """True iff the top bit is set."""
         return (self.next_u64() >> 63) == 1
 
+    def normal(self, x_tab, k_tab, f_tab):
+        """Marsaglia-Tsang ziggurat on layer tables (widths, accept ratios, densities):
+        layer from the low 7 bits, a signed uniform from the top 53."""
+        r = x_tab[-1]
+        while True:
+            u = self.next_u64()
+            i = u & 127
+            w = ((u >> 11) - 2 ** 52) / 2.0 ** 52
+            x = w * x_tab[i]
+            if abs(w) < k_tab[i]:
+                return x
+            if i == 0:
+                while True:
+                    t = -math.log(1.0 - self.uniform()) / r
+                    e = -math.log(1.0 - self.uniform())
+                    if 2 * e >= t * t:
+                        return r + t if w > 0 else -(r + t)
+            if f_tab[i] + self.uniform() * (f_tab[i - 1] - f_tab[i]) < math.exp(-x * x / 2):
+                return x
+
     def state(self):
         return np.array(self.s, dtype=np.uint64)
 

@@ -8,11 +8,13 @@ Training: the Q tables must be bitwise identical (np.array_equal).
 """
 
 import itertools
+import math
 import os
 import sys
 
 import numpy as np
 import pytest
+from numba import njit
 
 sys.path.insert(0, os.path.dirname(__file__))
 
@@ -96,6 +98,47 @@ def test_xoshiro_matches_kernel_rng():
         else:
             assert bool(krng.coin(state)) == twin.coin()
     assert np.array_equal(state, twin.state())
+
+
+def test_ziggurat_layers_have_equal_areas():
+    """Every strip of the normal ziggurat (density exp(-x^2/2)) has area v: the base
+    (tail included) x_0 f(r), the top x_1 (1 - f(x_1)), the others x_i (f(x_{i-1}) - f(x_i))."""
+    x, k, f = krng.ZIG_X, krng.ZIG_K, krng.ZIG_F
+    v = x[0] * f[-1]
+    areas = [x[i] * (f[i - 1] - f[i]) for i in range(1, len(x))]
+    assert np.allclose(areas, v, rtol=1e-8) and v == pytest.approx(9.91256303526217e-3)
+    assert np.all(np.diff(x[1:]) > 0) and k[1] == 0 and x[-1] == krng.ZIG_R
+    assert np.allclose(f[1:], np.exp(-0.5 * x[1:] ** 2))
+
+
+def test_normal_matches_naive_ziggurat_and_is_standard_normal():
+    """Same draws as the Python twin (tail and wedge cases included), then moments, the
+    tail share and a Kolmogorov-Smirnov distance of 200,000 draws."""
+    state = seeding.states(11, 1, seeding.TRAIN)[0].copy()
+    twin = naive.Xoshiro(state)
+    tables = (krng.ZIG_X, krng.ZIG_K, krng.ZIG_F)
+    draws = [krng.normal(state) for _ in range(20_000)]
+    assert draws == [twin.normal(*tables) for _ in range(20_000)]
+    assert np.array_equal(state, twin.state())
+    assert max(abs(d) for d in draws) > krng.ZIG_R       # the tail was drawn
+
+    x = np.sort(_normals(seeding.states(12, 1, seeding.TRAIN)[0].copy(), 200_000))
+    assert abs(x.mean()) < 0.01 and abs(x.var() - 1) < 0.01
+    assert abs(np.mean(x ** 4) - 3) < 0.05
+    tail = np.mean(np.abs(x) > krng.ZIG_R)
+    assert tail == pytest.approx(math.erfc(krng.ZIG_R / math.sqrt(2)), rel=0.25)
+    cdf = np.array([0.5 * (1 + math.erf(v / math.sqrt(2))) for v in x])
+    n = len(x)
+    ks = max(np.max(np.arange(1, n + 1) / n - cdf), np.max(cdf - np.arange(n) / n))
+    assert ks < 1.63 / math.sqrt(n)      # 1 % critical value
+
+
+@njit
+def _normals(state, n):
+    out = np.empty(n)
+    for i in range(n):
+        out[i] = krng.normal(state)
+    return out
 
 
 # ------------------------------------------------------------------------ joint step

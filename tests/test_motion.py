@@ -303,7 +303,10 @@ def _tiny_motion_config(model, **train):
                       "motion": {"model": model, "max_decisions": 5}})
 
 
-def test_ode_training_is_thread_count_independent(monkeypatch):
+@pytest.mark.parametrize("model", ["ode", "surrogate"])
+def test_motion_training_is_thread_count_independent(monkeypatch, model):
+    """ode: serial or parallel physics kernel; surrogate: the runs' prange on 1 or 2
+    threads."""
     from minibots.train import train
 
     results = []
@@ -312,7 +315,7 @@ def test_ode_training_is_thread_count_independent(monkeypatch):
         saved = numba.get_num_threads()
         numba.set_num_threads(threads)
         try:
-            results.append(train(_tiny_motion_config("ode")))
+            results.append(train(_tiny_motion_config(model)))
         finally:
             numba.set_num_threads(saved)
     a, b = results

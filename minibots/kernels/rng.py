@@ -9,7 +9,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .options import INLINE_JIT
+from .options import INLINE_JIT, SERIAL_JIT
 
 _U53 = np.float64(1.0 / 9007199254740992.0)  # 2**-53
 
@@ -87,11 +87,12 @@ _ZIG_MASK = np.uint64(ZIG_X.shape[0] - 1)
 _U52 = np.float64(1.0 / 4503599627370496.0)  # 2**-52
 
 
-@njit(**INLINE_JIT)
+@njit(**SERIAL_JIT)
 def normal(s):
     """A standard normal draw (ziggurat, 128 layers): the low 7 bits of one output pick
     the layer, its top 53 bits a signed uniform; about 99 % of draws take one output and
-    no transcendental function."""
+    no transcendental function. A call, not inlined: its loops would swell every caller's
+    compile time."""
     while True:
         u = next_u64(s)
         i = np.int64(u & _ZIG_MASK)

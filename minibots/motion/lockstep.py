@@ -36,7 +36,8 @@ from .kernels import (MOTION_STAT_COLUMNS, Geometry, Slots, begin_decisions,
 
 PHYSICAL_MODELS = ("surrogate", "ode")
 EVAL_SLOTS = 256       # test episodes of a run played at once (enough robots for all cores)
-FUSED_DECISIONS = 50   # decisions per call of a fused mover.play between progress reports
+FUSED_ROBOT_DECISIONS = 100_000   # a fused mover.play call plays about this many robot-
+# decisions (at least 50 decisions), so calls are few but progress reports frequent
 
 
 def geometry(config: Config) -> Geometry:
@@ -135,12 +136,13 @@ def play(q: np.ndarray, rng: np.ndarray, world: World, rules: Rules, geo: Geomet
          progress: Callable[[int], None] | None = None, recorder=None) -> None:
     """Play every run's episodes up to index last_episode (the slots' ``started`` counts
     where each run is), learning if ``learn``; ``progress(ended)`` after each decision
-    (or, for a mover with a fused ``play``, after every FUSED_DECISIONS decisions)."""
+    (or, for a mover with a fused ``play``, after each of its calls)."""
     if hasattr(mover, "play") and recorder is None:
         finished = False
+        per_call = max(50, FUSED_ROBOT_DECISIONS // slots.x.size)
         while not finished:
             ended, finished = mover.play(q, world, rules, geo, rng, slots, last_episode,
-                                         learn, counters, stats, checks, FUSED_DECISIONS)
+                                         learn, counters, stats, checks, per_call)
             if counters[:, 2].any():
                 raise MinibotsError("could not draw start positions satisfying "
                                     "scenario.starts")

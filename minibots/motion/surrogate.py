@@ -130,9 +130,10 @@ def sample_rates(p, rng, moving, rates):
             rates[r, k] = p[2 * k] + p[2 * k + 1] * normal(s)
 
 
-@njit(**INLINE_JIT)
+@njit(**SERIAL_JIT)
 def _offset(p, base, sign, s, psi, x, y):
-    """Add a switch offset (forward, lateral in the body frame; yaw times sign)."""
+    """Add a switch offset (forward, lateral in the body frame; yaw times sign); a call,
+    not inlined (five call sites)."""
     f = p[base] + p[base + 1] * normal(s)
     lat = p[base + 2] + p[base + 3] * normal(s)
     yaw = p[base + 4] + p[base + 5] * normal(s)
@@ -235,7 +236,12 @@ def special_reach(world) -> np.ndarray:
     """(robots, size, size) float: Chebyshev distance, in cells, from every lattice point
     to the nearest one whose code (zone, a goal) ``place`` reports; a centre within
     reach - 0.5 - (its offset from its lattice point) cm of its point cannot get there."""
-    cell = world.cell
+    return _reach_of(world.cell.tobytes(), world.cell.shape)
+
+
+@functools.lru_cache(maxsize=8)
+def _reach_of(cell_bytes: bytes, shape: tuple) -> np.ndarray:
+    cell = np.frombuffer(cell_bytes, np.int8).reshape(shape)
     n, size = cell.shape[0], cell.shape[1]
     grid = np.arange(size)
     reach = np.full((n, size, size), 2.0 * size)
@@ -436,7 +442,7 @@ class SurrogateMover:
         self.dt = float(config.motion.check_s)
         self.lo, self.hi = math.radians(c.heading_lo_deg), math.radians(c.heading_hi_deg)
         self.reverse = bool(c.reverse_allowed)
-        self.rng = seeding.states(seed, n, SURROGATE_PURPOSE)
+        self.rng = seeding.block_states(seed, n, SURROGATE_PURPOSE)
         self.active = np.zeros(n, np.bool_)
         self.rates = np.zeros((n, 9))
         self.chi = np.zeros(n)
@@ -447,7 +453,6 @@ class SurrogateMover:
         self.rates3 = self.rates.reshape(tuple(shape) + (9,))
         self.jump = jump_bound(self.params)
         self.x_m, self.y_m = self.x.reshape(shape), self.y.reshape(shape)
-        self.reach = None
 
     def start(self, fresh, x_cm, y_cm, psi_rad) -> None:
         mask = fresh.ravel()
@@ -480,14 +485,8 @@ class SurrogateMover:
                               counters, stats, checks, self.params, self.rng, self.active,
                               self.moving, self.rates, self.rates3, self.chi, self.x, self.y,
                               self.x_m, self.y_m, self.psi, self.mode, self.moved, self.lo,
-                              self.hi, self.reverse, self.jump, self._reach(world),
+                              self.hi, self.reverse, self.jump, special_reach(world),
                               max_decisions)
-
-    def _reach(self, world) -> np.ndarray:
-        """special_reach of the world this mover plays in (computed once)."""
-        if self.reach is None:
-            self.reach = special_reach(world)
-        return self.reach
 
     def decide(self, world, rules, geo, slots, checks) -> None:
         """One decision of every slot with its checks (surrogate_decision), after
@@ -496,4 +495,4 @@ class SurrogateMover:
                            self.active, self.moving, self.rates, self.rates3, self.chi,
                            self.x, self.y, self.x_m, self.y_m, self.psi, self.mode,
                            self.moved, self.lo, self.hi, self.reverse, self.jump,
-                           self._reach(world))
+                           special_reach(world))
