@@ -4,8 +4,11 @@
 # and ode, side by side, with trajectory plots of the physical robots.
 #   bash experiments/physics_transfer.sh [RUNS_DIR]          (default runs/transfer)
 # Environment: PROFILE (quick), TRANSFER_ODE_EPISODES (10 per run; the ode test dominates
-# the cost: about 0.025 s of CPU per robot and decision at dt = 1e-5, and a truncated
-# episode lasts TRANSFER_MAX_DECISIONS (600) decisions), OUT (RUNS_DIR/results).
+# the cost: about 0.06 s of CPU per robot and decision at dt = 1e-5 with speed noise, and a
+# truncated episode lasts TRANSFER_MAX_DECISIONS (600) decisions), TRANSFER_ODE_DT (the ode
+# test's robot.solver.dt_s, 2e-5: half the cost, speeds within 0.3 % of dt = 1e-5, see
+# tests/test_physics.py::test_doubling_dt_changes_speeds_by_less_than_one_percent),
+# OUT (RUNS_DIR/results).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 MB=${MINIBOTS:-.venv/bin/minibots}
@@ -13,6 +16,7 @@ RUNS=${1:-runs/transfer}
 OUT=${OUT:-$RUNS/results}
 ODE_EPISODES=${TRANSFER_ODE_EPISODES:-10}
 LIMIT=(--set "motion.max_decisions=${TRANSFER_MAX_DECISIONS:-600}")
+ODE_DT=(--set "robot.solver.dt_s=${TRANSFER_ODE_DT:-2e-5}")
 mkdir -p "$OUT"
 "$MB" sweep --config experiments/physics_transfer.yaml --out "$RUNS" \
   --profile "${PROFILE:-quick}" --quiet
@@ -21,7 +25,7 @@ for s in a b c d e f; do dirs+=(--run "$RUNS/cells/algorithm=double,scenario=$s/
 "$MB" evaluate "${dirs[@]}" --out "$OUT/transfer_grid.csv" --record 4 > /dev/null
 "$MB" evaluate "${dirs[@]}" --motion surrogate "${LIMIT[@]}" --record 4 \
   --out "$OUT/transfer_surrogate.csv" > /dev/null
-"$MB" evaluate "${dirs[@]}" --motion ode --episodes "$ODE_EPISODES" "${LIMIT[@]}" --record 4 \
+"$MB" evaluate "${dirs[@]}" --motion ode --episodes "$ODE_EPISODES" "${LIMIT[@]}" "${ODE_DT[@]}" --record 4 \
   --out "$OUT/transfer_ode.csv" > /dev/null
 for s in a c f; do
   for m in grid surrogate ode; do

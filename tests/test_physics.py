@@ -207,6 +207,14 @@ def test_halving_dt_changes_speeds_by_less_than_half_a_percent(table):
     assert abs(fine["yaw"][1] / table[("cw", W_NOM)]["yaw"] - 1) < 0.005
 
 
+def test_doubling_dt_changes_speeds_by_less_than_one_percent(table):
+    """dt = 2e-5 (section 5.6: +0.3 %) is the coarsest step the ode evaluations may use
+    (the physics-transfer experiment does, to halve their cost); 5e-5 (+1.2 %) is not."""
+    coarse = rates(robot(solver_dt_s=2e-5), [refs_of("fwd"), refs_of("cw")])
+    assert abs(coarse["vx"][0] / table[("fwd", W_NOM)]["vx"] - 1) < 0.01
+    assert abs(coarse["yaw"][1] / table[("cw", W_NOM)]["yaw"] - 1) < 0.01
+
+
 # ------------------------------------------------------------------ control (section 4)
 
 def test_pi_spin_up_and_reversal():

@@ -15,6 +15,7 @@ per robot between calls; ``reset(mask)`` puts robots back at rest.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from .. import seeding
@@ -24,10 +25,14 @@ from .params import Robot, pack
 # (s_D, s_E) of the motion primitives, section 4.2 (ENG15 Fig. 4): ref_i = s_i omega
 PATTERNS = {"fwd": (1, -1), "back": (-1, 1), "cw": (1, 1), "ccw": (-1, -1),
             "D+": (1, 0), "D-": (-1, 0), "E+": (0, 1), "E-": (0, -1), "stop": (0, 0)}
-# Smaller calls run on the calling thread: a parallel launch costs microseconds on an idle
-# machine but milliseconds when another process holds the other cores. Results are the
-# same either way (every robot is integrated on its own).
-PARALLEL_MIN_SUBSTEPS = 200_000
+# Calls of fewer substeps run on the calling thread: a parallel launch costs microseconds
+# on an idle machine (milliseconds when another process holds the other cores), and 1,000
+# substeps are about 0.3 ms of work. Results are the same either way (every robot is
+# integrated on its own). Robots are handed to threads one at a time as threads come
+# free: the few robots still moving at the end of an evaluation sit anywhere in the batch,
+# often in one episode's adjacent columns.
+PARALLEL_MIN_SUBSTEPS = 1_000
+PARALLEL_CHUNK = 1
 NOISE_PURPOSE = 3  # seeding purpose of the speed-noise streams (0-2 are training's)
 
 
@@ -134,10 +139,13 @@ class RobotBatch:
             if rec_cols.shape != (self.n,) or rec_cols.max(initial=-1) >= rec.shape[2]:
                 raise ValueError("rec_cols must map each robot to a column of rec or -1")
         active = int(np.count_nonzero(self.active))
-        kernel = advance if active > 1 and active * steps >= PARALLEL_MIN_SUBSTEPS else (
-            advance_serial)
-        kernel(self.params, self.state, self.istate, self.rng, self.command, self.active,
-               steps, self.diag, rec, rec_cols, int(rec_first), int(rec_every))
+        args = (self.params, self.state, self.istate, self.rng, self.command, self.active,
+                steps, self.diag, rec, rec_cols, int(rec_first), int(rec_every))
+        if active > 1 and active * steps >= PARALLEL_MIN_SUBSTEPS:
+            with numba.parallel_chunksize(PARALLEL_CHUNK):
+                advance(*args)
+        else:
+            advance_serial(*args)
 
     def field(self, row: int) -> np.ndarray:
         """A copy of one state row (e.g. layout.S_X) for every robot."""
