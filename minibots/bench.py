@@ -52,6 +52,9 @@ def run_bench(scenario: str, algorithm: str, runs: int, episodes: int, every: in
         eps1, steps1 = _rates(one)
         yield (f"  one thread: {eps1:>10,.0f} episodes/s {steps1 / 1e6:7.1f} M robot-steps/s "
                f"(1 run x {single_episodes:,} episodes, epsilon.every {scaled_every})")
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    yield (f"  tables {result.q.nbytes / 2**20:.0f} MB, peak resident memory {peak_mb:.0f} MB "
+           f"(grid training)")
     if surrogate_episodes:
         scaled_every = max(1, round(every * surrogate_episodes / episodes))
         train(_config(scenario, algorithm, 1, 2, 1, "surrogate"))   # compile or load
@@ -62,5 +65,4 @@ def run_bench(scenario: str, algorithm: str, runs: int, episodes: int, every: in
                f"({runs} runs x {surrogate_episodes:,} episodes, epsilon.every {scaled_every}, "
                f"{motion.robot_steps / (motion.episodes_done * runs):.0f} robot-decisions per "
                f"episode; {steps_m / steps:.2f}x the grid's robot-steps/s)")
-    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    yield (f"  tables {result.q.nbytes / 2**20:.0f} MB, peak resident memory {peak_mb:.0f} MB")
+

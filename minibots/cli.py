@@ -175,7 +175,7 @@ def evaluate(
                                            "(default 1000 on grid, 100 on surrogate / ode)."),
     motion: str = typer.Option("grid", help="Motion model of the test: grid, surrogate or "
                                "ode (a policy trained on grid tested on the real dynamics; "
-                               "ode costs about 0.1 s of CPU per robot and decision)."),
+                               "ode costs about 0.06 s of CPU per robot and decision at dt = 1e-5)."),
     set_: Optional[list[str]] = typer.Option(None, "--set", help="Override a robot.* or "
                                              "motion.* key of the runs' configs for the "
                                              "test, e.g. --set robot.solver.dt_s=5e-5. "
