@@ -87,6 +87,17 @@ def evaluate_tables(q: np.ndarray, world: World, rules: Rules, episodes: int,
     return stats_to_rows(stats)
 
 
+def add_curve_points(result: "TrainResult", rows: list[dict], episode: int,
+                     epsilon: float) -> None:
+    """Append one learning-curve point per run (the greedy test rows after ``episode``)."""
+    for row in rows:
+        result.curve.append({"run": row["run"], "episode": episode, "epsilon": epsilon,
+                             "success_rate": row["success_rate"],
+                             "path_length_cm": row["path_length_cm"],
+                             "no_failure_rate": row["no_failure_rate"],
+                             "path_steps": row["path_steps"]})
+
+
 def curve_episodes(total: int, points: int) -> list[int]:
     """Episode counts after which the learning curve is sampled (evenly spaced, last = total)."""
     return sorted({max(1, round(k * total / points)) for k in range(1, points + 1)})
@@ -175,15 +186,10 @@ def train(config: Config, progress: Callable[[Progress], None] | None = None,
             # Aim for chunk_seconds per call, growing at most 4x at a time.
             chunk = int(min(chunk * 4, max(64, episodes * chunk_seconds / max(elapsed, 1e-6))))
             if done in stops:
-                rows = evaluate_tables(q, world, rules, config.eval.curve_episodes,
-                                       result.curve_rng)
-                eps = epsilon_at(rules, done - 1)
-                for row in rows:
-                    result.curve.append({"run": row["run"], "episode": done, "epsilon": eps,
-                                         "success_rate": row["success_rate"],
-                                         "path_length_cm": row["path_length_cm"],
-                                         "no_failure_rate": row["no_failure_rate"],
-                                         "path_steps": row["path_steps"]})
+                add_curve_points(result, evaluate_tables(q, world, rules,
+                                                         config.eval.curve_episodes,
+                                                         result.curve_rng),
+                                 done, epsilon_at(rules, done - 1))
             result.episodes_done = done
             result.train_seconds = time.perf_counter() - start
             if progress:

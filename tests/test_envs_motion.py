@@ -22,6 +22,7 @@ from minibots.envs.render import COLOURS, BACKGROUND, Canvas  # noqa: E402
 from minibots.motion import lockstep  # noqa: E402
 from minibots.motion.kernels import MOTION_STAT_COLUMNS, make_slots  # noqa: E402
 from minibots.world import build_rules, build_world_for  # noqa: E402
+from test_envs import rollout  # noqa: E402  (the grid env tests' seeded rollout)
 
 FAST = {"solver": {"dt_s": 5.0e-5}}   # physics.md 5.6: fine for rule tests, 5x cheaper
 SURROGATE_A = {"scenario": "a", "motion": {"model": "surrogate"}}
@@ -190,28 +191,12 @@ def test_two_robots_driven_at_each_other_collide_inside_a_decision():
     assert infos["robot_0"]["time_s"] == 8.0
 
 
-def rollout(env, seed, episodes=3):
-    """Observations, rewards, flags and infos of seeded episodes with seeded random
-    actions."""
-    actions_rng = np.random.default_rng(seed)
-    trace = []
-    for episode in range(episodes):
-        obs, infos = env.reset(seed=seed + episode)
-        trace.append(({a: o.tolist() for a, o in obs.items()}, infos))
-        while env.agents:
-            actions = {a: int(actions_rng.integers(8)) for a in env.agents}
-            obs, rewards, terms, truncs, infos = env.step(actions)
-            trace.append(({a: o.tolist() for a, o in obs.items()}, rewards, terms, truncs,
-                          infos))
-    return trace
-
-
 def test_seeded_rollouts_are_identical():
     config = {**SURROGATE_A, "motion": {"model": "surrogate", "max_decisions": 80},
               "train": {"truncation": "bootstrap"}}
-    one = rollout(MiniBotsParallelEnv(config=config), seed=11)
-    two = rollout(MiniBotsParallelEnv(config=config), seed=11)
-    other = rollout(MiniBotsParallelEnv(config=config), seed=12)
+    one = rollout(MiniBotsParallelEnv(config=config), seed=11, episodes=3)
+    two = rollout(MiniBotsParallelEnv(config=config), seed=11, episodes=3)
+    other = rollout(MiniBotsParallelEnv(config=config), seed=12, episodes=3)
     assert one == two
     assert one != other
     assert len(one) > 30

@@ -108,22 +108,29 @@ def test_off_board_and_zone_by_continuous_pose():
     assert rows[0]["zone_rate"] == 1.0
 
 
-def test_thread_count_does_not_change_results(monkeypatch):
-    """Same seeds, same results with 1 or 2 threads, serial or parallel physics kernel."""
-    cfg = from_dict({"scenario": "a", "robot": FAST, "train": {"parallel_episodes": 3},
-                     "motion": {"model": "ode", "max_decisions": 6}})
-    world = build_world_for(cfg)
-    q = np.random.default_rng(1).normal(size=(2, 4, world.n_states, 2, 8))
+def _on_one_and_all_threads(monkeypatch, run):
+    """run() on one thread with the serial physics kernel, then on all threads with the
+    parallel one."""
     results = []
     for threads, parallel_min in ((1, 10 ** 12), (numba.config.NUMBA_NUM_THREADS, 0)):
         monkeypatch.setattr(batch_module, "PARALLEL_MIN_SUBSTEPS", parallel_min)
         saved = numba.get_num_threads()
         numba.set_num_threads(threads)
         try:
-            results.append(lockstep.evaluate_motion(q, cfg, "ode", 4,
-                                                    seeding.states(3, 2, seeding.TEST), 5))
+            results.append(run())
         finally:
             numba.set_num_threads(saved)
+    return results
+
+
+def test_thread_count_does_not_change_results(monkeypatch):
+    """Same seeds, same results with 1 or 2 threads, serial or parallel physics kernel."""
+    cfg = from_dict({"scenario": "a", "robot": FAST, "train": {"parallel_episodes": 3},
+                     "motion": {"model": "ode", "max_decisions": 6}})
+    world = build_world_for(cfg)
+    q = np.random.default_rng(1).normal(size=(2, 4, world.n_states, 2, 8))
+    results = _on_one_and_all_threads(monkeypatch, lambda: lockstep.evaluate_motion(
+        q, cfg, "ode", 4, seeding.states(3, 2, seeding.TEST), 5))
     a, b = ([[v for v in row.values()] for row in rows] for rows in results)
     np.testing.assert_array_equal(np.array(a, float), np.array(b, float))
     assert results[0][0]["step_limit_rate"] + results[0][0]["collision_rate"] > 0
@@ -309,15 +316,7 @@ def test_motion_training_is_thread_count_independent(monkeypatch, model):
     threads."""
     from minibots.train import train
 
-    results = []
-    for threads, parallel_min in ((1, 10 ** 12), (numba.config.NUMBA_NUM_THREADS, 0)):
-        monkeypatch.setattr(batch_module, "PARALLEL_MIN_SUBSTEPS", parallel_min)
-        saved = numba.get_num_threads()
-        numba.set_num_threads(threads)
-        try:
-            results.append(train(_tiny_motion_config(model)))
-        finally:
-            numba.set_num_threads(saved)
+    results = _on_one_and_all_threads(monkeypatch, lambda: train(_tiny_motion_config(model)))
     a, b = results
     assert np.abs(a.q).sum() > 0
     np.testing.assert_array_equal(a.q, b.q)

@@ -36,7 +36,7 @@ MOVER_PURPOSE = 5         # seeding purpose of the motion model's streams during
 def train_motion(config: Config, progress: Callable | None = None,
                  resume=None, checkpoint: Callable | None = None):
     """Train every run of ``config`` under its physical motion model (see train.train)."""
-    from ..train import Progress, _stop_requests, start_state
+    from ..train import Progress, _stop_requests, add_curve_points, start_state
 
     model = config.motion.model
     if model not in lockstep.PHYSICAL_MODELS:
@@ -83,13 +83,7 @@ def train_motion(config: Config, progress: Callable | None = None,
                 rows = lockstep.evaluate_motion(q, config, model, config.eval.curve_episodes,
                                                 result.curve_rng,
                                                 seeding.run_seed(t.seed, done, seeding.CURVE))
-                eps = epsilon_at(rules, done - 1)
-                for row in rows:
-                    result.curve.append({"run": row["run"], "episode": done, "epsilon": eps,
-                                         "success_rate": row["success_rate"],
-                                         "path_length_cm": row["path_length_cm"],
-                                         "no_failure_rate": row["no_failure_rate"],
-                                         "path_steps": row["path_steps"]})
+                add_curve_points(result, rows, done, epsilon_at(rules, done - 1))
             result.episodes_done = done
             result.train_seconds = time.perf_counter() - start
             result.interrupted = stop_requested() and done < t.episodes
