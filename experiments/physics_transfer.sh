@@ -7,7 +7,7 @@
 # the cost: about 0.06 s of CPU per robot and decision at dt = 1e-5 with speed noise, and a
 # truncated episode lasts TRANSFER_MAX_DECISIONS (600) decisions), TRANSFER_ODE_DT (the ode
 # test's robot.solver.dt_s, 2e-5: half the cost, speeds within 0.3 % of dt = 1e-5, see
-# tests/test_physics.py::test_doubling_dt_changes_speeds_by_less_than_one_percent),
+# tests/test_physics.py::test_coarse_dt_changes_speeds_by_less_than_one_percent),
 # OUT (RUNS_DIR/results).
 set -euo pipefail
 cd "$(dirname "$0")/.."

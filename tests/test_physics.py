@@ -207,12 +207,14 @@ def test_halving_dt_changes_speeds_by_less_than_half_a_percent(table):
     assert abs(fine["yaw"][1] / table[("cw", W_NOM)]["yaw"] - 1) < 0.005
 
 
-def test_doubling_dt_changes_speeds_by_less_than_one_percent(table):
-    """dt = 2e-5 (section 5.6: +0.3 %) is the coarsest step the ode evaluations may use
-    (the physics-transfer experiment does, to halve their cost); 5e-5 (+1.2 %) is not."""
-    coarse = rates(robot(solver_dt_s=2e-5), [refs_of("fwd"), refs_of("cw")])
-    assert abs(coarse["vx"][0] / table[("fwd", W_NOM)]["vx"] - 1) < 0.01
-    assert abs(coarse["yaw"][1] / table[("cw", W_NOM)]["yaw"] - 1) < 0.01
+@pytest.mark.parametrize("dt, within", [(2e-5, True), (2.5e-5, True), (5e-5, False)])
+def test_coarse_dt_changes_speeds_by_less_than_one_percent(table, dt, within):
+    """The ode evaluations may use dt up to 2.5e-5 (measured +0.43 % fwd, +0.46 % cw;
+    section 5.6: 2e-5 -> +0.3 %): under 1 % of dt = 1e-5. 5e-5 (+1.2 %) is not."""
+    coarse = rates(robot(solver_dt_s=dt), [refs_of("fwd"), refs_of("cw")])
+    errors = (abs(coarse["vx"][0] / table[("fwd", W_NOM)]["vx"] - 1),
+              abs(coarse["yaw"][1] / table[("cw", W_NOM)]["yaw"] - 1))
+    assert (max(errors) < 0.01) == within, errors
 
 
 # ------------------------------------------------------------------ control (section 4)
