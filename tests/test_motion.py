@@ -430,3 +430,44 @@ def test_surrogate_check_skipping_changes_no_event(policy, scenario):
         event = {"own_goal": "success_rate", "zone": "zone_rate",
                  "other_goal": "other_goal_rate"}[policy]
         assert sum(r[event] for r in out[0]) > 0
+
+
+def test_surrogate_draws_every_rate_set_a_decision_uses():
+    """draw_rates predicts the situations each robot can be in during a decision: after
+    every decision of random policies the rates hold no set it left undrawn (a set drawn
+    later, by _advance_robot's fallback, would show as one), and the prediction does skip
+    sets (translation while a long turn lasts, the turns while driving straight)."""
+    from minibots.motion import surrogate
+
+    cfg = from_dict({"scenario": "f", "motion": {"model": "surrogate", "max_decisions": 80}})
+    world = build_world_for(cfg)
+    q = np.random.default_rng(3).normal(size=(2, world.cell.shape[0], world.n_states, 2, 8))
+    seen = {"decisions": 0, "skipped": np.zeros(3, np.int64)}
+
+    class Checked(surrogate.SurrogateMover):
+        @property
+        def play(self):          # the Python loop, so decide() is called per decision
+            raise AttributeError("play")
+
+        def decide(self, world, rules, geo, slots, checks):
+            predicted = self.rates.copy()
+            surrogate.draw_decision(self.params, self.rng.copy(), self.active, predicted,
+                                    self.chi, self.psi, self.mode, self.lo, self.hi,
+                                    self.reverse, self.decision_s)
+            moving = self.active.copy()
+            super().decide(world, rules, geo, slots, checks)
+            undrawn = np.isnan(predicted[moving, :surrogate.SPEED_BOUND:3])
+            np.testing.assert_array_equal(
+                np.isnan(self.rates[moving, :surrogate.SPEED_BOUND:3]), undrawn)
+            seen["decisions"] += int(moving.sum())
+            seen["skipped"] += undrawn.sum(axis=0)
+
+    mover_of = lockstep.make_mover
+    try:
+        lockstep.make_mover = lambda c, m, shape, seed: Checked(c, shape, seed)
+        lockstep.evaluate_motion(q, cfg, "surrogate", 16, seeding.states(2, 2, seeding.TEST),
+                                 8)
+    finally:
+        lockstep.make_mover = mover_of
+    assert seen["decisions"] > 1000
+    assert np.all(seen["skipped"] > 0.05 * seen["decisions"]), seen

@@ -12,8 +12,9 @@ instant (its mean, and the extra spread as a normal jitter): the transient of th
 that reverses. Inside a check interval the heading logic is solved in closed form: a turn
 stops when |error| falls below heading_lo (then the robot translates for the rest of the
 interval); translation switches to a turn when |error| exceeds heading_hi at the start of
-an interval. Each robot draws from its own xoshiro256** stream, so results do not depend on
-threads or batching.
+an interval; each segment of constant rates is an exact arc. A robot draws only the rates
+of the situations it can reach in the decision (``draw_rates``), from its own xoshiro256**
+stream, so results do not depend on threads or batching.
 
 A decision (``surrogate_decision``) advances a slot's robots by as many check intervals
 at once as no check could fire in (``_horizon``: no robot can reach a zone or goal cell
@@ -38,6 +39,7 @@ from ..config import Config, decision_seconds
 from ..errors import MinibotsError
 from ..kernels.options import INLINE_JIT, JIT, PARALLEL_JIT, SERIAL_JIT
 from ..kernels.rng import normal
+from ..physics.dynamics import cos_sinc, rotate
 from . import calibrate as cal
 from .kernels import begin_run, check_slot, end_run, nearest_point
 from ..kernels.grid import FREE, _counts
@@ -58,6 +60,11 @@ _OFFSETS = (("switch_translate", "translate", 18), ("switch_ccw", "turn_ccw", 24
             ("rest_turn", "turn_ccw", 42))
 _SCALE = (1e-3, 1e-3, math.pi / 180.0)   # mm, mm, deg -> m, m, rad
 DEFAULT_FILE = "calibration_default.yaml"
+# A robot's rates of one decision (rates[robot]): translate 0-2, turn ccw 3-5, turn cw 6-8
+# (forward, lateral m/s, yaw rad/s; NaN where the decision cannot use them), and 9: a
+# bound on its centre's speed (m/s)
+CCW, CW, SPEED_BOUND, N_RATES = 3, 6, 9, 10
+TWO_PI, INV_TWO_PI = 2.0 * math.pi, 0.5 / math.pi
 
 
 def default_calibration() -> Path:
@@ -116,39 +123,90 @@ def _load_version(path: str, mtime_ns: int, size: int) -> dict:
 
 @njit(**INLINE_JIT)
 def _wrap(a):
-    return a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
+    """a mapped to [-pi, pi) (up to rounding)."""
+    return a - TWO_PI * math.floor((a + math.pi) * INV_TWO_PI)
 
 
 @njit(**INLINE_JIT)
-def sample_rates(p, rng, moving, rates):
-    """Draw the decision's rates (9 per robot) of every moving robot."""
+def _draw_set(p, s, rate, base):
+    """Draw one situation's three rates into rate[base:base + 3]."""
+    for k in range(base, base + 3):
+        rate[k] = p[2 * k] + p[2 * k + 1] * normal(s)
+
+
+@njit(**INLINE_JIT)
+def _turn_yaw_jump(p):
+    """A bound (rad) on the heading's jump at a switch into a turn (|mean| + 6 std)."""
+    return max(abs(p[28]) + 6.0 * p[29], abs(p[34]) + 6.0 * p[35], abs(p[46]) + 6.0 * p[47])
+
+
+@njit(**INLINE_JIT)
+def draw_rates(p, s, rate, chi, psi, mode, lo, hi, reverse, decision_s):
+    """Draw the decision's rates of the situations the robot can be in (the others NaN):
+    the turn towards chi if it is turning or turns at once; translation unless that turn
+    surely lasts the whole decision; the turn its translating yaw drift leads to (the
+    sense opposite to the drift) if the drift could take the heading error past
+    heading_hi; every set with reverse driving. Then rate[SPEED_BOUND]."""
+    if reverse:
+        for base in (0, CCW, CW):
+            _draw_set(p, s, rate, base)
+    else:
+        for k in range(SPEED_BOUND):
+            rate[k] = np.nan
+        e = _wrap(chi - psi)
+        translates = True
+        if mode == ROTATE or abs(e) >= hi - 1e-9:
+            base = CCW if e > 0 else CW
+            _draw_set(p, s, rate, base)
+            translates = (abs(rate[base + 2]) * decision_s * 1.01 + 1e-9
+                          >= abs(e) - lo - _turn_yaw_jump(p))
+        if translates:
+            _draw_set(p, s, rate, 0)
+            drift = rate[2]
+            if (drift != 0.0 and abs(drift) * decision_s * 1.01 + 1e-9
+                    >= hi - max(min(abs(e), hi), lo)):
+                base = CW if drift > 0 else CCW
+                if rate[base] != rate[base]:
+                    _draw_set(p, s, rate, base)
+    v = 0.0
+    for base in (0, CCW, CW):
+        if rate[base] == rate[base]:
+            v = max(v, abs(rate[base]) + abs(rate[base + 1]))
+    rate[SPEED_BOUND] = v + 1e-12
+
+
+@njit(**JIT)
+def draw_decision(p, rng, moving, rates, chi, psi, mode, lo, hi, reverse, decision_s):
+    """draw_rates of every moving robot."""
     for r in range(moving.shape[0]):
-        if not moving[r]:
-            continue
-        s = rng[r]
-        for k in range(9):
-            rates[r, k] = p[2 * k] + p[2 * k + 1] * normal(s)
+        if moving[r]:
+            draw_rates(p, rng[r], rates[r], chi[r], psi[r], mode[r], lo, hi, reverse,
+                       decision_s)
 
 
 @njit(**SERIAL_JIT)
-def _offset(p, base, sign, s, psi, x, y):
-    """Add a switch offset (forward, lateral in the body frame; yaw times sign); a call,
-    not inlined (five call sites)."""
+def _offset(p, base, sign, s, psi, c, sn, x, y):
+    """Add a switch offset (forward, lateral in the body frame; yaw times sign) to the pose
+    (x, y, psi with cos c, sin sn); returns the new pose, cos, sin and the jump's length.
+    A call, not inlined (five call sites)."""
     f = p[base] + p[base + 1] * normal(s)
     lat = p[base + 2] + p[base + 3] * normal(s)
-    yaw = p[base + 4] + p[base + 5] * normal(s)
-    c, sn = math.cos(psi), math.sin(psi)
-    return (x + c * f - sn * lat, y + sn * f + c * lat, psi + sign * yaw,
-            math.hypot(f, lat))
+    yaw = sign * (p[base + 4] + p[base + 5] * normal(s))
+    c_new, s_new = rotate(c, sn, yaw)
+    return (x + c * f - sn * lat, y + sn * f + c * lat, psi + yaw, c_new, s_new,
+            math.sqrt(f * f + lat * lat))
 
 
 @njit(**INLINE_JIT)
-def _advance_robot(p, s, rate, chi, x, y, psi, mode, moved, dt, lo, hi, reverse):
-    """dt seconds of one robot; returns the new (x, y, psi, mode, moved) and the distance
-    its centre travelled (m). The heading logic is solved in closed form: a turn stops
-    where |error| falls to heading_lo, translation turns when its yaw drift takes |error|
-    past heading_hi, so one call over several check intervals moves the robot as the
-    calls of each interval would (up to rounding)."""
+def _advance_robot(p, s, rate, chi, x, y, psi, c, sn, mode, moved, dt, lo, hi, reverse):
+    """dt seconds of one robot (c, sn: cos and sin of psi, turned along with it); returns
+    the new (x, y, psi, c, sn, mode, moved) and the distance its centre travelled (m). The
+    heading logic is solved in closed form: a turn stops where |error| falls to
+    heading_lo, translation turns when its yaw drift takes |error| past heading_hi, and
+    each segment (constant rates) is integrated exactly, so one call over several check
+    intervals moves the robot as the calls of each interval would (up to rounding). A set
+    that draw_rates left undrawn is drawn here (only a many-sigma switch offset could ask
+    for one)."""
     t_left = dt
     dist = 0.0
     for _ in range(6):
@@ -164,17 +222,21 @@ def _advance_robot(p, s, rate, chi, x, y, psi, mode, moved, dt, lo, hi, reverse)
         if mode == TRANSLATE and abs(e) > hi:
             mode = ROTATE
             if moved == REST:
-                x, y, psi, jump = _offset(p, 42, 1.0 if e > 0 else -1.0, s, psi, x, y)
+                x, y, psi, c, sn, jump = _offset(p, 42, 1.0 if e > 0 else -1.0, s, psi, c, sn,
+                                                 x, y)
             else:
-                x, y, psi, jump = _offset(p, 24 if e > 0 else 30, 1.0, s, psi, x, y)
+                x, y, psi, c, sn, jump = _offset(p, 24 if e > 0 else 30, 1.0, s, psi, c, sn,
+                                                 x, y)
             dist += jump
             moved = MOVED
             continue
         if mode == TRANSLATE:
             if moved == REST:
-                x, y, psi, jump = _offset(p, 36, 1.0, s, psi, x, y)
+                x, y, psi, c, sn, jump = _offset(p, 36, 1.0, s, psi, c, sn, x, y)
                 dist += jump
                 moved = MOVED
+            if rate[0] != rate[0]:
+                _draw_set(p, s, rate, 0)
             f, lat, yaw = drive * rate[0], drive * rate[1], rate[2]
             tau = t_left
             if yaw * e < 0.0:   # drifting away from chi: turn once |error| passes hi
@@ -182,47 +244,55 @@ def _advance_robot(p, s, rate, chi, x, y, psi, mode, moved, dt, lo, hi, reverse)
                 if t_hit < t_left:
                     tau = max(t_hit, 0.0) * (1.0 + 1e-12) + 1e-12
         else:
-            base = 3 if e > 0 else 6
+            base = CCW if e > 0 else CW
+            if rate[base] != rate[base]:
+                _draw_set(p, s, rate, base)
             f, lat, yaw = rate[base], rate[base + 1], rate[base + 2]
             tau = t_left
             if yaw * e > 0.0:   # turning towards chi: stop inside the hysteresis band
                 t_need = (abs(e) - lo) / abs(yaw)
                 if t_need < t_left:
                     tau = max(t_need, 0.0)
-        mid = psi + 0.5 * yaw * tau
-        c, sn = math.cos(mid), math.sin(mid)
-        x += (c * f - sn * lat) * tau
-        y += (sn * f + c * lat) * tau
+        # constant body-frame rates: the centre moves on an arc, i.e. along the chord at
+        # the mid-heading, sin(half) / half of the arc's length
+        half = 0.5 * yaw * tau
+        cos_h, sinc_h = cos_sinc(half)
+        sin_h = half * sinc_h
+        chord = tau * sinc_h
+        c_mid, s_mid = c * cos_h - sn * sin_h, sn * cos_h + c * sin_h
+        x += (c_mid * f - s_mid * lat) * chord
+        y += (s_mid * f + c_mid * lat) * chord
         psi += yaw * tau
-        dist += math.hypot(f, lat) * tau
+        c, sn = c_mid * cos_h - s_mid * sin_h, s_mid * cos_h + c_mid * sin_h
+        dist += math.sqrt(f * f + lat * lat) * tau
         t_left -= tau
         if mode == ROTATE and t_left > 0.0:
             mode = TRANSLATE
-            x, y, psi, jump = _offset(p, 18, 1.0, s, psi, x, y)
+            x, y, psi, c, sn, jump = _offset(p, 18, 1.0, s, psi, c, sn, x, y)
             dist += jump
-    return x, y, psi, mode, moved, dist
+    return x, y, psi, c, sn, mode, moved, dist
 
 
 @njit(**PARALLEL_JIT)
-def surrogate_advance(p, rng, moving, rates, chi, x, y, psi, mode, moved, dt, lo, hi,
-                      reverse):
+def surrogate_advance(p, rng, moving, rates, chi, x, y, psi, cpsi, spsi, mode, moved, dt, lo,
+                      hi, reverse):
     """Advance every moving robot by one check interval of dt seconds."""
     for r in prange(moving.shape[0]):
         if moving[r]:
-            x[r], y[r], psi[r], mode[r], moved[r], _ = _advance_robot(
-                p, rng[r], rates[r], chi[r], x[r], y[r], psi[r], mode[r], moved[r], dt,
-                lo, hi, reverse)
+            (x[r], y[r], psi[r], cpsi[r], spsi[r], mode[r], moved[r], _) = _advance_robot(
+                p, rng[r], rates[r], chi[r], x[r], y[r], psi[r], cpsi[r], spsi[r], mode[r],
+                moved[r], dt, lo, hi, reverse)
 
 
 @njit(**JIT)
-def surrogate_advance_serial(p, rng, moving, rates, chi, x, y, psi, mode, moved, dt, lo, hi,
-                             reverse):
+def surrogate_advance_serial(p, rng, moving, rates, chi, x, y, psi, cpsi, spsi, mode, moved,
+                             dt, lo, hi, reverse):
     """surrogate_advance on the calling thread (the same results)."""
     for r in range(moving.shape[0]):
         if moving[r]:
-            x[r], y[r], psi[r], mode[r], moved[r], _ = _advance_robot(
-                p, rng[r], rates[r], chi[r], x[r], y[r], psi[r], mode[r], moved[r], dt,
-                lo, hi, reverse)
+            (x[r], y[r], psi[r], cpsi[r], spsi[r], mode[r], moved[r], _) = _advance_robot(
+                p, rng[r], rates[r], chi[r], x[r], y[r], psi[r], cpsi[r], spsi[r], mode[r],
+                moved[r], dt, lo, hi, reverse)
 
 
 def jump_bound(p: np.ndarray) -> float:
@@ -254,19 +324,11 @@ def _reach_of(cell_bytes: bytes, shape: tuple) -> np.ndarray:
 
 
 @njit(**INLINE_JIT)
-def _speed_bound(rate):
-    """An upper bound (m/s) on the centre's speed under this decision's rates."""
-    v = 0.0
-    for base in (0, 3, 6):
-        v = max(v, abs(rate[base]) + abs(rate[base + 1]))
-    return v + 1e-12
-
-
-@njit(**INLINE_JIT)
 def _jumps(rate, chi, psi, mode, moved, hi, reverse, decision_s):
     """Whether the robot can switch mode (and jump) before the decision ends: it is
-    turning or at rest, or its yaw drift could take the heading error past hi."""
-    if mode != TRANSLATE or moved == REST or reverse:
+    turning, at rest or about to turn (no translation drawn), or its yaw drift could take
+    the heading error past hi."""
+    if mode != TRANSLATE or moved == REST or reverse or rate[0] != rate[0]:
         return True
     return abs(_wrap(chi - psi)) >= hi - abs(rate[2]) * decision_s * 1.01 - 1e-9
 
@@ -276,18 +338,17 @@ def _safe_time(room, rate, chi, psi, mode, moved, lo, hi, reverse, decision_s, j
     """Seconds the robot's centre surely stays within ``room`` (m) of where it is: a
     turning robot drifts slowly until its turn ends (then it may jump and translate); a
     translating one moves at its speed bound (plus a jump if it may switch)."""
+    v = rate[SPEED_BOUND]
     if mode == ROTATE and moved == MOVED and not reverse:
         e = _wrap(chi - psi)
-        base = 3 if e > 0 else 6
+        base = CCW if e > 0 else CW
         yaw = rate[base + 2]
         v_rot = abs(rate[base]) + abs(rate[base + 1]) + 1e-12
         if yaw * e > 0.0:
             t_switch = (abs(e) - lo) / abs(yaw)
             if room < v_rot * t_switch:
                 return room / v_rot
-            return t_switch + max(0.0, room - v_rot * t_switch - 2.0 * jump) / _speed_bound(
-                rate)
-    v = _speed_bound(rate)
+            return t_switch + max(0.0, room - v_rot * t_switch - 2.0 * jump) / v
     if _jumps(rate, chi, psi, mode, moved, hi, reverse, decision_s):
         room -= 2.0 * jump
     return max(0.0, room) / v
@@ -299,10 +360,12 @@ def _horizon(world, rules, geo, s, moving, rates, x_m, y_m, chi, psi, mode, move
     """Check intervals slot (r, p) can advance with no check able to fire: no moving
     robot can reach a lattice cell where ``place`` reports something (``reach``) or the
     board's edge, and no counted pair can close to a body diameter (2 jumps of margin for
-    each robot that can switch mode, ``_jumps``). At least 1."""
+    each robot that can switch mode, ``_jumps``). At least 1. Pairs too far apart to
+    close in ``limit`` intervals at the slot's largest speed bound are skipped."""
     n = s.x.shape[2]
-    step = geo.check_s
+    per_interval = (1.0 - 1e-12) / geo.check_s
     h = limit
+    v_max = 0.0
     for i in range(n):
         if not moving[r, p, i]:
             continue
@@ -313,7 +376,10 @@ def _horizon(world, rules, geo, s, moving, rates, x_m, y_m, chi, psi, mode, move
                 cx - geo.board_lo, geo.board_hi - cx, cy - geo.board_lo, geo.board_hi - cy)
         t = _safe_time(d / 100.0, rates[r, p, i], chi[b], psi[b], mode[b], moved[b], lo, hi,
                        reverse, geo.decision_s, jump)
-        h = min(h, np.int64(min(t / step, float(limit))))
+        h = min(h, np.int64(min(t * per_interval, float(limit))))
+        v_max = max(v_max, rates[r, p, i, SPEED_BOUND])
+    collision_d = math.sqrt(rules.collision_d2)
+    far = 100.0 * (2.0 * v_max * limit * geo.check_s + 4.0 * jump) + collision_d
     for i in range(n):
         for j in range(i + 1, n):
             if not (moving[r, p, i] or moving[r, p, j]):
@@ -322,41 +388,50 @@ def _horizon(world, rules, geo, s, moving, rates, x_m, y_m, chi, psi, mode, move
                 continue
             dx = 100.0 * (x_m[r, p, i] - x_m[r, p, j])
             dy = 100.0 * (y_m[r, p, i] - y_m[r, p, j])
-            room = (math.sqrt(dx * dx + dy * dy) - math.sqrt(rules.collision_d2)) / 100.0
+            d2 = dx * dx + dy * dy
+            if d2 > far * far:
+                continue
+            room = (math.sqrt(d2) - collision_d) / 100.0
             v = 0.0
             for k in (i, j):
                 if moving[r, p, k]:
                     b = (r * s.x.shape[1] + p) * n + k
-                    v += _speed_bound(rates[r, p, k])
+                    v += rates[r, p, k, SPEED_BOUND]
                     if _jumps(rates[r, p, k], chi[b], psi[b], mode[b], moved[b], hi,
                               reverse, geo.decision_s):
                         room -= 2.0 * jump
             if room <= 0.0:
                 return 1
-            h = min(h, np.int64(min(room / (v * step), float(limit))))
+            h = min(h, np.int64(min(room / v * per_interval, float(limit))))
     return max(h, 1)
 
 
 @njit(**INLINE_JIT)
-def decide_run(world, rules, geo, s, checks, p, srng, active, active3, rates, rates3, chi,
-               x, y, x3, y3, psi, mode, moved, lo, hi, reverse, jump, reach, r):
+def decide_run(world, rules, geo, s, checks, p, srng, active3, rates, rates3, chi, x, y,
+               x3, y3, psi, cpsi, spsi, mode, moved, lo, hi, reverse, jump, reach, r):
     """surrogate_decision for run r alone (it touches only run r's robots)."""
     slots, n = s.x.shape[1], s.x.shape[2]
-    first = r * slots * n
-    sample_rates(p, srng[first:first + slots * n], active[first:first + slots * n],
-                 rates[first:first + slots * n])
     for k in range(slots):
+        first = (r * slots + k) * n
+        any_moving = False
+        for i in range(n):
+            if active3[r, k, i]:
+                any_moving = True
+                b = first + i
+                draw_rates(p, srng[b], rates[b], chi[b], psi[b], mode[b], lo, hi, reverse,
+                           geo.decision_s)
         t = 0
-        while t < checks:
+        while any_moving and t < checks:
             h = _horizon(world, rules, geo, s, active3, rates3, x3, y3, chi, psi, mode,
                          moved, r, k, jump, reach, lo, hi, reverse, checks - t)
             for i in range(n):
                 if not active3[r, k, i]:
                     continue
-                b = (r * slots + k) * n + i
-                x[b], y[b], psi[b], mode[b], moved[b], dist = _advance_robot(
-                    p, srng[b], rates[b], chi[b], x[b], y[b], psi[b], mode[b],
-                    moved[b], h * geo.check_s, lo, hi, reverse)
+                b = first + i
+                (x[b], y[b], psi[b], cpsi[b], spsi[b], mode[b], moved[b],
+                 dist) = _advance_robot(p, srng[b], rates[b], chi[b], x[b], y[b], psi[b],
+                                        cpsi[b], spsi[b], mode[b], moved[b], h * geo.check_s,
+                                        lo, hi, reverse)
                 s.path_cm[r, k, i] += 100.0 * dist
             t += h
             if check_slot(world, rules, geo, s, active3, x3, y3, r, k, t * geo.check_s,
@@ -365,21 +440,20 @@ def decide_run(world, rules, geo, s, checks, p, srng, active, active3, rates, ra
 
 
 @njit(**JIT)
-def surrogate_decision(world, rules, geo, s, checks, p, srng, active, active3, rates,
-                       rates3, chi, x, y, x3, y3, psi, mode, moved, lo, hi, reverse, jump,
-                       reach):
+def surrogate_decision(world, rules, geo, s, checks, p, srng, active3, rates, rates3, chi, x,
+                       y, x3, y3, psi, cpsi, spsi, mode, moved, lo, hi, reverse, jump, reach):
     """One decision of every slot: draw the rates, then advance each slot's robots by as
     many check intervals at once as no check could fire in (``_horizon``), checking after
     each advance, so every check fires at the interval it would fire at if made after
     every interval. The travelled distance is the model's own (segments and jumps)."""
     for r in range(s.x.shape[0]):
-        decide_run(world, rules, geo, s, checks, p, srng, active, active3, rates, rates3,
-                   chi, x, y, x3, y3, psi, mode, moved, lo, hi, reverse, jump, reach, r)
+        decide_run(world, rules, geo, s, checks, p, srng, active3, rates, rates3, chi, x, y,
+                   x3, y3, psi, cpsi, spsi, mode, moved, lo, hi, reverse, jump, reach, r)
 
 
 @njit(**SERIAL_JIT)
 def play_run(q, world, rules, geo, rng, s, r, last_episode, learn, counters, stats,
-             checks, p, srng, active, active3, rates, rates3, chi, x, y, x3, y3, psi,
+             checks, p, srng, active3, rates, rates3, chi, x, y, x3, y3, psi, cpsi, spsi,
              mode, moved, lo, hi, reverse, jump, reach, max_decisions):
     """surrogate_play for run r alone (q, rng, counters, stats: that run's); returns
     (its episodes ended, whether it has played them all or could not draw a start)."""
@@ -397,19 +471,21 @@ def play_run(q, world, rules, geo, rng, s, r, last_episode, learn, counters, sta
                     x[b] = s.x[r, k, i] / 100.0
                     y[b] = s.y[r, k, i] / 100.0
                     psi[b] = s.psi0[r, k, i]
+                    cpsi[b] = math.cos(psi[b])
+                    spsi[b] = math.sin(psi[b])
                     mode[b] = TRANSLATE
                     moved[b] = REST
                 chi[b] = s.chi[r, k, i]
-        decide_run(world, rules, geo, s, checks, p, srng, active, active3, rates, rates3,
-                   chi, x, y, x3, y3, psi, mode, moved, lo, hi, reverse, jump, reach, r)
+        decide_run(world, rules, geo, s, checks, p, srng, active3, rates, rates3, chi, x, y,
+                   x3, y3, psi, cpsi, spsi, mode, moved, lo, hi, reverse, jump, reach, r)
         ended += end_run(q, world, rules, geo, rng, s, r, learn, counters, stats)
     return ended, False
 
 
 @njit(**PARALLEL_JIT)
 def surrogate_play(q, world, rules, geo, rng, s, last_episode, learn, counters, stats,
-                   checks, p, srng, active, active3, rates, rates3, chi, x, y, x3, y3, psi,
-                   mode, moved, lo, hi, reverse, jump, reach, max_decisions):
+                   checks, p, srng, active3, rates, rates3, chi, x, y, x3, y3, psi, cpsi,
+                   spsi, mode, moved, lo, hi, reverse, jump, reach, max_decisions):
     """lockstep.play with the surrogate, fused: up to max_decisions decisions of every
     slot in one call, the runs in parallel (each run's draws and results are those of the
     mover's start / command / advance driven from Python). Returns (episodes ended,
@@ -420,8 +496,8 @@ def surrogate_play(q, world, rules, geo, rng, s, last_episode, learn, counters, 
     for r in prange(runs):
         ended[r], done[r] = play_run(
             q[r], world, rules, geo, rng[r], s, r, last_episode, learn, counters[r],
-            stats[r], checks, p, srng, active, active3, rates, rates3, chi, x, y, x3, y3,
-            psi, mode, moved, lo, hi, reverse, jump, reach, max_decisions)
+            stats[r], checks, p, srng, active3, rates, rates3, chi, x, y, x3, y3, psi, cpsi,
+            spsi, mode, moved, lo, hi, reverse, jump, reach, max_decisions)
     return ended.sum(), done.all()
 
 
@@ -444,14 +520,16 @@ class SurrogateMover:
         self.reverse = bool(c.reverse_allowed)
         self.rng = seeding.block_states(seed, n, SURROGATE_PURPOSE)
         self.active = np.zeros(n, np.bool_)
-        self.rates = np.zeros((n, 9))
+        self.rates = np.zeros((n, N_RATES))
         self.chi = np.zeros(n)
         self.x, self.y, self.psi = np.zeros(n), np.zeros(n), np.zeros(n)
+        self.cpsi, self.spsi = np.ones(n), np.zeros(n)   # cos and sin of psi
         self.mode = np.zeros(n, np.int64)
         self.moved = np.zeros(n, np.int64)
         self.moving = self.active.reshape(shape)
-        self.rates3 = self.rates.reshape(tuple(shape) + (9,))
+        self.rates3 = self.rates.reshape(tuple(shape) + (N_RATES,))
         self.jump = jump_bound(self.params)
+        self.decision_s = float(decision_seconds(config))
         self.x_m, self.y_m = self.x.reshape(shape), self.y.reshape(shape)
 
     def start(self, fresh, x_cm, y_cm, psi_rad) -> None:
@@ -459,6 +537,8 @@ class SurrogateMover:
         self.x[mask] = x_cm.ravel()[mask] / 100.0
         self.y[mask] = y_cm.ravel()[mask] / 100.0
         self.psi[mask] = psi_rad.ravel()[mask]
+        self.cpsi[mask] = np.cos(self.psi[mask])
+        self.spsi[mask] = np.sin(self.psi[mask])
         self.mode[mask] = TRANSLATE
         self.moved[mask] = REST
 
@@ -471,28 +551,30 @@ class SurrogateMover:
     def advance(self) -> None:
         """One check interval of every moving robot, without checks (for statistics)."""
         if not self._drawn:
-            sample_rates(self.params, self.rng, self.active, self.rates)
+            draw_decision(self.params, self.rng, self.active, self.rates, self.chi, self.psi,
+                          self.mode, self.lo, self.hi, self.reverse, self.decision_s)
             self._drawn = True
         kernel = (surrogate_advance if np.count_nonzero(self.active) >= PARALLEL_MIN_ROBOTS
                   else surrogate_advance_serial)
         kernel(self.params, self.rng, self.active, self.rates, self.chi, self.x, self.y,
-               self.psi, self.mode, self.moved, self.dt, self.lo, self.hi, self.reverse)
+               self.psi, self.cpsi, self.spsi, self.mode, self.moved, self.dt, self.lo,
+               self.hi, self.reverse)
 
     def play(self, q, world, rules, geo, rng, slots, last_episode, learn, counters, stats,
              checks, max_decisions):
         """surrogate_play on this mover's buffers (see lockstep.play)."""
         return surrogate_play(q, world, rules, geo, rng, slots, last_episode, learn,
-                              counters, stats, checks, self.params, self.rng, self.active,
-                              self.moving, self.rates, self.rates3, self.chi, self.x, self.y,
-                              self.x_m, self.y_m, self.psi, self.mode, self.moved, self.lo,
-                              self.hi, self.reverse, self.jump, special_reach(world),
+                              counters, stats, checks, self.params, self.rng, self.moving,
+                              self.rates, self.rates3, self.chi, self.x, self.y, self.x_m,
+                              self.y_m, self.psi, self.cpsi, self.spsi, self.mode, self.moved,
+                              self.lo, self.hi, self.reverse, self.jump, special_reach(world),
                               max_decisions)
 
     def decide(self, world, rules, geo, slots, checks) -> None:
         """One decision of every slot with its checks (surrogate_decision), after
         start / command; what lockstep.play's Python loop calls instead of advance."""
         surrogate_decision(world, rules, geo, slots, checks, self.params, self.rng,
-                           self.active, self.moving, self.rates, self.rates3, self.chi,
-                           self.x, self.y, self.x_m, self.y_m, self.psi, self.mode,
+                           self.moving, self.rates, self.rates3, self.chi, self.x, self.y,
+                           self.x_m, self.y_m, self.psi, self.cpsi, self.spsi, self.mode,
                            self.moved, self.lo, self.hi, self.reverse, self.jump,
                            special_reach(world))

@@ -89,22 +89,35 @@ def motor_step(v, w, sin_th, ke, kt, inv_res, bm, cm, inv_jm, mgr, dt, inv_dt):
 
 # Taylor coefficients of cos and sin (the rotation by one step's small angle increment)
 C2, C4, C6, C8 = 1.0 / 2.0, 1.0 / 24.0, 1.0 / 720.0, 1.0 / 40320.0
+C10, C12 = 1.0 / 3628800.0, 1.0 / 479001600.0
 S3, S5, S7, S9 = 1.0 / 6.0, 1.0 / 120.0, 1.0 / 5040.0, 1.0 / 362880.0
-SMALL_ANGLE2 = 0.05 * 0.05   # |delta| < 0.05 rad: the series is exact to rounding
+S11, S13 = 1.0 / 39916800.0, 1.0 / 6227020800.0
 TINY_ANGLE2 = 1e-3 * 1e-3    # |delta| < 1e-3 rad (a yaw step): two terms are enough
+SMALL_ANGLE2 = 0.05 * 0.05   # |delta| < 0.05 rad (a motor step): five terms
+LARGE_ANGLE2 = 0.2 * 0.2     # |delta| < 0.2 rad (a surrogate turn segment): seven terms
+
+
+@physics_jit(**INLINE_JIT)
+def cos_sinc(delta):
+    """(cos, sin(delta) / delta) of a small angle (the series are exact to rounding: the
+    first term left out is below 1e-19 relative)."""
+    d2 = delta * delta
+    if d2 < TINY_ANGLE2:
+        return 1.0 - d2 * (C2 - d2 * C4), 1.0 - d2 * (S3 - d2 * S5)
+    if d2 < SMALL_ANGLE2:
+        return (1.0 - d2 * (C2 - d2 * (C4 - d2 * (C6 - d2 * C8))),
+                1.0 - d2 * (S3 - d2 * (S5 - d2 * (S7 - d2 * S9))))
+    if d2 < LARGE_ANGLE2:
+        return (1.0 - d2 * (C2 - d2 * (C4 - d2 * (C6 - d2 * (C8 - d2 * (C10 - d2 * C12))))),
+                1.0 - d2 * (S3 - d2 * (S5 - d2 * (S7 - d2 * (S9 - d2 * (S11 - d2 * S13))))))
+    return math.cos(delta), math.sin(delta) / delta
 
 
 @physics_jit(**INLINE_JIT)
 def cos_sin(delta):
-    """(cos, sin) of a small angle (the series are exact to rounding: the first term left
-    out is below 1e-19 relative)."""
-    d2 = delta * delta
-    if d2 < TINY_ANGLE2:
-        return 1.0 - d2 * (C2 - d2 * C4), delta * (1.0 - d2 * (S3 - d2 * S5))
-    if d2 < SMALL_ANGLE2:
-        return (1.0 - d2 * (C2 - d2 * (C4 - d2 * (C6 - d2 * C8))),
-                delta * (1.0 - d2 * (S3 - d2 * (S5 - d2 * (S7 - d2 * S9)))))
-    return math.cos(delta), math.sin(delta)
+    """(cos, sin) of a small angle."""
+    c, sinc = cos_sinc(delta)
+    return c, delta * sinc
 
 
 @physics_jit(**INLINE_JIT)
