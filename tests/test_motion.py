@@ -391,8 +391,7 @@ def _target_policy(world, runs, seed, code):
                                               ("zone", "a"), ("other_goal", "b")])
 def test_surrogate_check_skipping_changes_no_event(policy, scenario):
     """Advancing several check intervals at once where no check can fire gives the
-    events, times and paths of checking after every interval (jump bound huge: every
-    horizon is 1 interval)."""
+    events, times and paths of checking after every interval (max_horizon 1)."""
     from minibots.motion import surrogate
 
     cfg = from_dict({"scenario": scenario,
@@ -405,24 +404,34 @@ def test_surrogate_check_skipping_changes_no_event(policy, scenario):
         from minibots.kernels import grid
 
         q = _target_policy(world, 2, 4, getattr(grid, policy.upper()))
-    out = []
+    out, recorded = [], []
     for dense in (False, True):
         mover_of = lockstep.make_mover
 
         def make(c, m, shape, seed, dense=dense):
             mover = surrogate.SurrogateMover(c, shape, seed)
             if dense:
-                mover.jump = 1e9
+                mover.max_horizon = 1
             return mover
+        recorder = lockstep.Recorder(2, world.cell.shape[0], 12)
         try:
             lockstep.make_mover = make
             out.append(lockstep.evaluate_motion(q, cfg, "surrogate", 12,
-                                                seeding.states(5, 2, seeding.TEST), 6))
+                                                seeding.states(5, 2, seeding.TEST), 6,
+                                                recorder=recorder))
         finally:
             lockstep.make_mover = mover_of
+        recorded.append(recorder)
     for sparse_row, dense_row in zip(*out):
         for key, value in sparse_row.items():
             assert value == pytest.approx(dense_row[key], rel=1e-9, nan_ok=True), key
+    sparse, dense = recorded     # where every robot was after every decision (cm)
+    assert sparse.paths.keys() == dense.paths.keys()
+    for key, path in sparse.paths.items():
+        np.testing.assert_allclose(np.array(path), np.array(dense.paths[key]), rtol=0,
+                                   atol=1e-9)
+    np.testing.assert_array_equal(sparse.arrival, dense.arrival)
+    np.testing.assert_array_equal(sparse.robot_flags, dense.robot_flags)
     if policy == "up-right":
         assert sum(r["collision_rate"] + r["off_board_rate"] for r in out[0]) > 0
         assert sum(r["success_rate"] + r["truncation_rate"] for r in out[0]) > 0

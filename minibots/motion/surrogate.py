@@ -198,6 +198,39 @@ def _offset(p, base, sign, s, psi, c, sn, x, y):
 
 
 @njit(**INLINE_JIT)
+def _error(chi, psi, reverse):
+    """(heading error, drive sign): the error to chi, or with reverse driving to whichever
+    of chi and chi + pi is nearer (then the robot drives backwards)."""
+    e = _wrap(chi - psi)
+    if reverse:
+        e_b = _wrap(chi + math.pi - psi)
+        if abs(e_b) < abs(e):
+            return e_b, -1.0
+    return e, 1.0
+
+
+@njit(**INLINE_JIT)
+def _enter(p, s, e, x, y, psi, c, sn, mode, moved, hi):
+    """The switch due now for a translating robot with heading error e: past heading_hi it
+    starts turning (from rest or after translating); else, at rest, it starts
+    translating. Returns (x, y, psi, c, sn, mode, moved) with the switch offset added and
+    the offset's length (0 if no switch)."""
+    jump = 0.0
+    if mode == TRANSLATE and abs(e) > hi:
+        if moved == REST:
+            x, y, psi, c, sn, jump = _offset(p, 42, 1.0 if e > 0 else -1.0, s, psi, c, sn,
+                                             x, y)
+        else:
+            x, y, psi, c, sn, jump = _offset(p, 24 if e > 0 else 30, 1.0, s, psi, c, sn, x, y)
+        mode = ROTATE
+        moved = MOVED
+    elif mode == TRANSLATE and moved == REST:
+        x, y, psi, c, sn, jump = _offset(p, 36, 1.0, s, psi, c, sn, x, y)
+        moved = MOVED
+    return x, y, psi, c, sn, mode, moved, jump
+
+
+@njit(**INLINE_JIT)
 def _advance_robot(p, s, rate, chi, x, y, psi, c, sn, mode, moved, dt, lo, hi, reverse):
     """dt seconds of one robot (c, sn: cos and sin of psi, turned along with it); returns
     the new (x, y, psi, c, sn, mode, moved) and the distance its centre travelled (m). The
@@ -212,29 +245,14 @@ def _advance_robot(p, s, rate, chi, x, y, psi, c, sn, mode, moved, dt, lo, hi, r
     for _ in range(6):
         if t_left <= 0.0:
             break
-        e = _wrap(chi - psi)
-        drive = 1.0
-        if reverse:
-            e_b = _wrap(chi + math.pi - psi)
-            if abs(e_b) < abs(e):
-                e = e_b
-                drive = -1.0
-        if mode == TRANSLATE and abs(e) > hi:
-            mode = ROTATE
-            if moved == REST:
-                x, y, psi, c, sn, jump = _offset(p, 42, 1.0 if e > 0 else -1.0, s, psi, c, sn,
-                                                 x, y)
-            else:
-                x, y, psi, c, sn, jump = _offset(p, 24 if e > 0 else 30, 1.0, s, psi, c, sn,
-                                                 x, y)
-            dist += jump
-            moved = MOVED
-            continue
+        e, drive = _error(chi, psi, reverse)
+        was = mode
+        x, y, psi, c, sn, mode, moved, jump = _enter(p, s, e, x, y, psi, c, sn, mode, moved,
+                                                     hi)
+        dist += jump
+        if mode != was:
+            continue        # turning now: the error after the switch's offset
         if mode == TRANSLATE:
-            if moved == REST:
-                x, y, psi, c, sn, jump = _offset(p, 36, 1.0, s, psi, c, sn, x, y)
-                dist += jump
-                moved = MOVED
             if rate[0] != rate[0]:
                 _draw_set(p, s, rate, 0)
             f, lat, yaw = drive * rate[0], drive * rate[1], rate[2]
@@ -324,17 +342,23 @@ def _reach_of(cell_bytes: bytes, shape: tuple) -> np.ndarray:
 
 
 @njit(**INLINE_JIT)
-def _jumps(rate, chi, psi, mode, moved, hi, reverse, decision_s):
-    """Whether the robot can switch mode (and jump) before the decision ends: it is
-    turning, at rest or about to turn (no translation drawn), or its yaw drift could take
-    the heading error past hi."""
-    if mode != TRANSLATE or moved == REST or reverse or rate[0] != rate[0]:
+def _jumps(rate, chi, psi, mode, moved, lo, hi, reverse, t_left):
+    """Whether the robot can switch mode (and jump) in the next t_left seconds: a turn
+    towards chi that can end by then, a translation whose yaw drift could take the heading
+    error past hi; always at rest or with reverse driving."""
+    if moved == REST or reverse:
         return True
-    return abs(_wrap(chi - psi)) >= hi - abs(rate[2]) * decision_s * 1.01 - 1e-9
+    e = _wrap(chi - psi)
+    if mode == ROTATE:
+        yaw = rate[(CCW if e > 0 else CW) + 2]
+        return yaw * e > 0.0 and abs(e) - lo <= abs(yaw) * t_left * 1.01 + 1e-9
+    if rate[0] != rate[0]:
+        return True
+    return abs(e) >= hi - abs(rate[2]) * t_left * 1.01 - 1e-9
 
 
 @njit(**INLINE_JIT)
-def _safe_time(room, rate, chi, psi, mode, moved, lo, hi, reverse, decision_s, jump):
+def _safe_time(room, rate, chi, psi, mode, moved, lo, hi, reverse, t_left, jump):
     """Seconds the robot's centre surely stays within ``room`` (m) of where it is: a
     turning robot drifts slowly until its turn ends (then it may jump and translate); a
     translating one moves at its speed bound (plus a jump if it may switch)."""
@@ -349,7 +373,7 @@ def _safe_time(room, rate, chi, psi, mode, moved, lo, hi, reverse, decision_s, j
             if room < v_rot * t_switch:
                 return room / v_rot
             return t_switch + max(0.0, room - v_rot * t_switch - 2.0 * jump) / v
-    if _jumps(rate, chi, psi, mode, moved, hi, reverse, decision_s):
+    if _jumps(rate, chi, psi, mode, moved, lo, hi, reverse, t_left):
         room -= 2.0 * jump
     return max(0.0, room) / v
 
@@ -364,6 +388,7 @@ def _horizon(world, rules, geo, s, moving, rates, x_m, y_m, chi, psi, mode, move
     close in ``limit`` intervals at the slot's largest speed bound are skipped."""
     n = s.x.shape[2]
     per_interval = (1.0 - 1e-12) / geo.check_s
+    t_left = limit * geo.check_s
     h = limit
     v_max = 0.0
     for i in range(n):
@@ -375,7 +400,7 @@ def _horizon(world, rules, geo, s, moving, rates, x_m, y_m, chi, psi, mode, move
         d = min(reach[i, px, py] - 0.5 - max(abs(cx - px), abs(cy - py)),
                 cx - geo.board_lo, geo.board_hi - cx, cy - geo.board_lo, geo.board_hi - cy)
         t = _safe_time(d / 100.0, rates[r, p, i], chi[b], psi[b], mode[b], moved[b], lo, hi,
-                       reverse, geo.decision_s, jump)
+                       reverse, t_left, jump)
         h = min(h, np.int64(min(t * per_interval, float(limit))))
         v_max = max(v_max, rates[r, p, i, SPEED_BOUND])
     collision_d = math.sqrt(rules.collision_d2)
@@ -397,8 +422,8 @@ def _horizon(world, rules, geo, s, moving, rates, x_m, y_m, chi, psi, mode, move
                 if moving[r, p, k]:
                     b = (r * s.x.shape[1] + p) * n + k
                     v += rates[r, p, k, SPEED_BOUND]
-                    if _jumps(rates[r, p, k], chi[b], psi[b], mode[b], moved[b], hi,
-                              reverse, geo.decision_s):
+                    if _jumps(rates[r, p, k], chi[b], psi[b], mode[b], moved[b], lo, hi,
+                              reverse, t_left):
                         room -= 2.0 * jump
             if room <= 0.0:
                 return 1
@@ -408,8 +433,9 @@ def _horizon(world, rules, geo, s, moving, rates, x_m, y_m, chi, psi, mode, move
 
 @njit(**INLINE_JIT)
 def decide_run(world, rules, geo, s, checks, p, srng, active3, rates, rates3, chi, x, y,
-               x3, y3, psi, cpsi, spsi, mode, moved, lo, hi, reverse, jump, reach, r):
-    """surrogate_decision for run r alone (it touches only run r's robots)."""
+               x3, y3, psi, cpsi, spsi, mode, moved, lo, hi, reverse, jump, reach, max_h, r):
+    """surrogate_decision for run r alone (it touches only run r's robots); an advance
+    spans at most max_h check intervals."""
     slots, n = s.x.shape[1], s.x.shape[2]
     for k in range(slots):
         first = (r * slots + k) * n
@@ -420,10 +446,17 @@ def decide_run(world, rules, geo, s, checks, p, srng, active3, rates, rates3, ch
                 b = first + i
                 draw_rates(p, srng[b], rates[b], chi[b], psi[b], mode[b], lo, hi, reverse,
                            geo.decision_s)
+                # the switches due at the decision's start, before the horizon (which then
+                # needs no jump margin for them)
+                e, _ = _error(chi[b], psi[b], reverse)
+                (x[b], y[b], psi[b], cpsi[b], spsi[b], mode[b], moved[b],
+                 jump_now) = _enter(p, srng[b], e, x[b], y[b], psi[b], cpsi[b], spsi[b],
+                                    mode[b], moved[b], hi)
+                s.path_cm[r, k, i] += 100.0 * jump_now
         t = 0
         while any_moving and t < checks:
             h = _horizon(world, rules, geo, s, active3, rates3, x3, y3, chi, psi, mode,
-                         moved, r, k, jump, reach, lo, hi, reverse, checks - t)
+                         moved, r, k, jump, reach, lo, hi, reverse, min(checks - t, max_h))
             for i in range(n):
                 if not active3[r, k, i]:
                     continue
@@ -441,20 +474,22 @@ def decide_run(world, rules, geo, s, checks, p, srng, active3, rates, rates3, ch
 
 @njit(**JIT)
 def surrogate_decision(world, rules, geo, s, checks, p, srng, active3, rates, rates3, chi, x,
-                       y, x3, y3, psi, cpsi, spsi, mode, moved, lo, hi, reverse, jump, reach):
+                       y, x3, y3, psi, cpsi, spsi, mode, moved, lo, hi, reverse, jump, reach,
+                       max_h):
     """One decision of every slot: draw the rates, then advance each slot's robots by as
     many check intervals at once as no check could fire in (``_horizon``), checking after
     each advance, so every check fires at the interval it would fire at if made after
     every interval. The travelled distance is the model's own (segments and jumps)."""
     for r in range(s.x.shape[0]):
         decide_run(world, rules, geo, s, checks, p, srng, active3, rates, rates3, chi, x, y,
-                   x3, y3, psi, cpsi, spsi, mode, moved, lo, hi, reverse, jump, reach, r)
+                   x3, y3, psi, cpsi, spsi, mode, moved, lo, hi, reverse, jump, reach, max_h,
+                   r)
 
 
 @njit(**SERIAL_JIT)
 def play_run(q, world, rules, geo, rng, s, r, last_episode, learn, counters, stats,
              checks, p, srng, active3, rates, rates3, chi, x, y, x3, y3, psi, cpsi, spsi,
-             mode, moved, lo, hi, reverse, jump, reach, max_decisions):
+             mode, moved, lo, hi, reverse, jump, reach, max_h, max_decisions):
     """surrogate_play for run r alone (q, rng, counters, stats: that run's); returns
     (its episodes ended, whether it has played them all or could not draw a start)."""
     slots, n = s.x.shape[1], s.x.shape[2]
@@ -477,7 +512,8 @@ def play_run(q, world, rules, geo, rng, s, r, last_episode, learn, counters, sta
                     moved[b] = REST
                 chi[b] = s.chi[r, k, i]
         decide_run(world, rules, geo, s, checks, p, srng, active3, rates, rates3, chi, x, y,
-                   x3, y3, psi, cpsi, spsi, mode, moved, lo, hi, reverse, jump, reach, r)
+                   x3, y3, psi, cpsi, spsi, mode, moved, lo, hi, reverse, jump, reach, max_h,
+                   r)
         ended += end_run(q, world, rules, geo, rng, s, r, learn, counters, stats)
     return ended, False
 
@@ -485,7 +521,7 @@ def play_run(q, world, rules, geo, rng, s, r, last_episode, learn, counters, sta
 @njit(**PARALLEL_JIT)
 def surrogate_play(q, world, rules, geo, rng, s, last_episode, learn, counters, stats,
                    checks, p, srng, active3, rates, rates3, chi, x, y, x3, y3, psi, cpsi,
-                   spsi, mode, moved, lo, hi, reverse, jump, reach, max_decisions):
+                   spsi, mode, moved, lo, hi, reverse, jump, reach, max_h, max_decisions):
     """lockstep.play with the surrogate, fused: up to max_decisions decisions of every
     slot in one call, the runs in parallel (each run's draws and results are those of the
     mover's start / command / advance driven from Python). Returns (episodes ended,
@@ -497,7 +533,7 @@ def surrogate_play(q, world, rules, geo, rng, s, last_episode, learn, counters, 
         ended[r], done[r] = play_run(
             q[r], world, rules, geo, rng[r], s, r, last_episode, learn, counters[r],
             stats[r], checks, p, srng, active3, rates, rates3, chi, x, y, x3, y3, psi, cpsi,
-            spsi, mode, moved, lo, hi, reverse, jump, reach, max_decisions)
+            spsi, mode, moved, lo, hi, reverse, jump, reach, max_h, max_decisions)
     return ended.sum(), done.all()
 
 
@@ -529,6 +565,8 @@ class SurrogateMover:
         self.moving = self.active.reshape(shape)
         self.rates3 = self.rates.reshape(tuple(shape) + (N_RATES,))
         self.jump = jump_bound(self.params)
+        # check intervals one advance may span (1: check after every interval, for tests)
+        self.max_horizon = round(decision_seconds(config) / self.dt)
         self.decision_s = float(decision_seconds(config))
         self.x_m, self.y_m = self.x.reshape(shape), self.y.reshape(shape)
 
@@ -568,7 +606,7 @@ class SurrogateMover:
                               self.rates, self.rates3, self.chi, self.x, self.y, self.x_m,
                               self.y_m, self.psi, self.cpsi, self.spsi, self.mode, self.moved,
                               self.lo, self.hi, self.reverse, self.jump, special_reach(world),
-                              max_decisions)
+                              self.max_horizon, max_decisions)
 
     def decide(self, world, rules, geo, slots, checks) -> None:
         """One decision of every slot with its checks (surrogate_decision), after
@@ -577,4 +615,4 @@ class SurrogateMover:
                            self.moving, self.rates, self.rates3, self.chi, self.x, self.y,
                            self.x_m, self.y_m, self.psi, self.cpsi, self.spsi, self.mode,
                            self.moved, self.lo, self.hi, self.reverse, self.jump,
-                           special_reach(world))
+                           special_reach(world), self.max_horizon)
