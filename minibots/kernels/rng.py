@@ -87,20 +87,28 @@ _ZIG_MASK = np.uint64(ZIG_X.shape[0] - 1)
 _U52 = np.float64(1.0 / 4503599627370496.0)  # 2**-52
 
 
-@njit(**SERIAL_JIT)
+@njit(**INLINE_JIT)
 def normal(s):
     """A standard normal draw (ziggurat, 128 layers): the low 7 bits of one output pick
     the layer, its top 53 bits a signed uniform; about 99 % of draws take one output and
-    no transcendental function. A call, not inlined: its loops would swell every caller's
-    compile time."""
+    no transcendental function. That case is inlined; the rest is a call (_normal_edge),
+    whose loops would swell every caller's compile time."""
+    u = next_u64(s)
+    i = np.int64(u & _ZIG_MASK)
+    w = np.float64(np.int64(u >> np.uint64(11)) - np.int64(4503599627370496)) * _U52
+    if abs(w) < ZIG_K[i]:
+        return w * ZIG_X[i]
+    return _normal_edge(s, i, w)
+
+
+@njit(**SERIAL_JIT)
+def _normal_edge(s, i, w):
+    """normal's draw when its first output fell outside layer i's rectangle core: the
+    tail beyond ZIG_R (Marsaglia's exponential method), the wedge test, or a fresh
+    start."""
     while True:
-        u = next_u64(s)
-        i = np.int64(u & _ZIG_MASK)
-        w = np.float64(np.int64(u >> np.uint64(11)) - np.int64(4503599627370496)) * _U52
         x = w * ZIG_X[i]
-        if abs(w) < ZIG_K[i]:
-            return x
-        if i == 0:   # the tail beyond ZIG_R (Marsaglia's exponential method)
+        if i == 0:
             while True:
                 t = -math.log(1.0 - uniform(s)) / ZIG_R
                 e = -math.log(1.0 - uniform(s))
@@ -108,3 +116,8 @@ def normal(s):
                     return ZIG_R + t if w > 0.0 else -(ZIG_R + t)
         if ZIG_F[i] + uniform(s) * (ZIG_F[i - 1] - ZIG_F[i]) < math.exp(-0.5 * x * x):
             return x
+        u = next_u64(s)
+        i = np.int64(u & _ZIG_MASK)
+        w = np.float64(np.int64(u >> np.uint64(11)) - np.int64(4503599627370496)) * _U52
+        if abs(w) < ZIG_K[i]:
+            return w * ZIG_X[i]

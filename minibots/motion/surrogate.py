@@ -123,8 +123,8 @@ def _load_version(path: str, mtime_ns: int, size: int) -> dict:
 
 @njit(**INLINE_JIT)
 def _wrap(a):
-    """a mapped to [-pi, pi) (up to rounding)."""
-    return a - TWO_PI * math.floor((a + math.pi) * INV_TWO_PI)
+    """a mapped to [-pi, pi) (up to rounding; np.floor stays in floating point)."""
+    return a - TWO_PI * np.floor((a + math.pi) * INV_TWO_PI)
 
 
 @njit(**INLINE_JIT)
