@@ -359,12 +359,12 @@ def test_surrogate_training_resumes_bit_identically():
 
     from minibots.train import train
 
-    cfg = _tiny_motion_config("surrogate", episodes=30, checkpoint_every_s=1e-9)
+    cfg = _tiny_motion_config("surrogate", episodes=300, checkpoint_every_s=1e-9)
     cfg = from_dict({**__import__("minibots.config", fromlist=["to_dict"]).to_dict(cfg),
                      "motion": {"model": "surrogate", "max_decisions": 60}})
     saved = []
     whole = train(cfg, checkpoint=lambda r: saved.append(copy.deepcopy(r)))
-    assert len(saved) >= 2 and 0 < saved[0].episodes_done < 30
+    assert len(saved) >= 2 and 0 < saved[0].episodes_done < 300
     resumed = train(cfg, resume=copy.deepcopy(saved[0]))
     np.testing.assert_array_equal(whole.q, resumed.q)
     np.testing.assert_array_equal(whole.rng, resumed.rng)

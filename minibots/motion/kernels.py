@@ -202,7 +202,7 @@ def begin_run(q, world, rules, geo, rng, s, r, last_episode, learn, moving, coun
             if not _start_slot(world, rules, geo, rng, s, r, p):
                 counters[2] = 1
     for p in range(slots):
-        eps = epsilon_at(rules, s.episode[r, p]) if learn else 0.0
+        eps = epsilon_at(rules, s.episode[r, p]) if learn and s.live[r, p] else 0.0
         for i in range(n):
             s.fail[r, p, i] = 0
             s.arrived[r, p, i] = False

@@ -7,8 +7,8 @@ decision are applied to each run's tables in slot order, then robot order (the k
 serial per decision; the physics is per robot), so results do not depend on the thread
 count.
 
-Episodes are played in waves of at most WAVE_SLOTS x parallel_episodes per run; a wave ends
-when all its episodes have ended, and waves also end at the learning-curve points. Between
+Episodes are played in waves of at most WAVE_SLOTS[model] x parallel_episodes per run; a
+wave ends when all its episodes have ended, and waves also end at the learning-curve points. Between
 waves nothing but the tables and generator states carries over (each wave's motion model is
 seeded from (train.seed, first episode of the wave)), so a checkpoint between waves resumes
 bit-identically; Ctrl-C / SIGTERM stop at the end of a wave.
@@ -29,7 +29,10 @@ from ..world import build_rules, build_world_for
 from . import lockstep
 from .kernels import MOTION_STAT_COLUMNS, make_slots
 
-WAVE_SLOTS = 4            # a wave holds up to this many episodes per slot
+# A wave holds up to this many episodes per slot. The slots whose episodes have ended wait
+# for the wave's longest one, so short waves idle (about 70 % of the surrogate's slot
+# visits at 4); an ode wave is long already (and Ctrl-C waits for its end).
+WAVE_SLOTS = {"surrogate": 32, "ode": 4}
 MOVER_PURPOSE = 5         # seeding purpose of the motion model's streams during training
 
 
@@ -61,7 +64,7 @@ def train_motion(config: Config, progress: Callable | None = None,
     stats = np.zeros((runs, len(MOTION_STAT_COLUMNS)))
     with _stop_requests() as stop_requested:
         while done < t.episodes:
-            upto = min(done + WAVE_SLOTS * slots_per_run, t.episodes,
+            upto = min(done + WAVE_SLOTS[model] * slots_per_run, t.episodes,
                        next((s for s in stops if s > done), t.episodes))
             slots = make_slots(*shape, first_episode=done)
             mover = lockstep.make_mover(config, model, shape,
