@@ -450,3 +450,15 @@ def test_physics_kernels_are_cached_under_a_key_of_their_sources():
     RobotBatch(robot(), 1).advance(1)
     assert any(jit.CACHE_DIR.rglob("dynamics.advance_robot-*.nbi"))
     assert dynamics.advance_serial.stats.cache_hits or dynamics.advance_serial.stats.cache_misses
+
+
+def test_small_angle_cos_sin_series_are_exact_to_rounding():
+    """The series of every tier (|delta| < 1e-3, 0.05, 0.2) and the libm fallback agree
+    with math.cos / math.sin to within an ulp, sinc = sin / delta included."""
+    from minibots.physics.dynamics import cos_sin, cos_sinc
+
+    for delta in np.concatenate([np.linspace(-0.3, 0.3, 20_001), [1e-300, -2e-9, 0.7]]):
+        c, s = cos_sin(delta)
+        assert abs(c - math.cos(delta)) <= 2.3e-16 and abs(s - math.sin(delta)) <= 2.3e-16
+        if delta != 0.0:
+            assert abs(cos_sinc(delta)[1] * delta - math.sin(delta)) <= 2.3e-16

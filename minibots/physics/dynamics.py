@@ -107,9 +107,11 @@ def cos_sinc(delta):
     if d2 < SMALL_ANGLE2:
         return (1.0 - d2 * (C2 - d2 * (C4 - d2 * (C6 - d2 * C8))),
                 1.0 - d2 * (S3 - d2 * (S5 - d2 * (S7 - d2 * S9))))
-    if d2 < LARGE_ANGLE2:
-        return (1.0 - d2 * (C2 - d2 * (C4 - d2 * (C6 - d2 * (C8 - d2 * (C10 - d2 * C12))))),
-                1.0 - d2 * (S3 - d2 * (S5 - d2 * (S7 - d2 * (S9 - d2 * (S11 - d2 * S13))))))
+    if d2 < LARGE_ANGLE2:   # Estrin's scheme: a shorter chain of dependent operations
+        d4 = d2 * d2
+        d8 = d4 * d4
+        return ((1.0 - C2 * d2) + d4 * (C4 - C6 * d2) + d8 * ((C8 - C10 * d2) + C12 * d4),
+                (1.0 - S3 * d2) + d4 * (S5 - S7 * d2) + d8 * ((S9 - S11 * d2) + S13 * d4))
     return math.cos(delta), math.sin(delta) / delta
 
 
