@@ -88,14 +88,21 @@ _U52 = np.float64(1.0 / 4503599627370496.0)  # 2**-52
 
 
 @njit(**INLINE_JIT)
+def _layer_draw(s):
+    """One output split for the ziggurat: (layer index from the low 7 bits, signed uniform
+    in (-1, 1) from the top 53)."""
+    u = next_u64(s)
+    return (np.int64(u & _ZIG_MASK),
+            np.float64(np.int64(u >> np.uint64(11)) - np.int64(4503599627370496)) * _U52)
+
+
+@njit(**INLINE_JIT)
 def normal(s):
     """A standard normal draw (ziggurat, 128 layers): the low 7 bits of one output pick
     the layer, its top 53 bits a signed uniform; about 99 % of draws take one output and
     no transcendental function. That case is inlined; the rest is a call (_normal_edge),
     whose loops would swell every caller's compile time."""
-    u = next_u64(s)
-    i = np.int64(u & _ZIG_MASK)
-    w = np.float64(np.int64(u >> np.uint64(11)) - np.int64(4503599627370496)) * _U52
+    i, w = _layer_draw(s)
     if abs(w) < ZIG_K[i]:
         return w * ZIG_X[i]
     return _normal_edge(s, i, w)
@@ -116,8 +123,6 @@ def _normal_edge(s, i, w):
                     return ZIG_R + t if w > 0.0 else -(ZIG_R + t)
         if ZIG_F[i] + uniform(s) * (ZIG_F[i - 1] - ZIG_F[i]) < math.exp(-0.5 * x * x):
             return x
-        u = next_u64(s)
-        i = np.int64(u & _ZIG_MASK)
-        w = np.float64(np.int64(u >> np.uint64(11)) - np.int64(4503599627370496)) * _U52
+        i, w = _layer_draw(s)
         if abs(w) < ZIG_K[i]:
             return w * ZIG_X[i]

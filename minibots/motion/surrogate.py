@@ -39,7 +39,7 @@ from ..config import Config, decision_seconds
 from ..errors import MinibotsError
 from ..kernels.options import INLINE_JIT, JIT, PARALLEL_JIT, SERIAL_JIT
 from ..kernels.rng import normal
-from ..physics.dynamics import cos_sinc, rotate
+from ..physics.dynamics import TWO_PI, cos_sinc, rotate
 from . import calibrate as cal
 from .kernels import begin_run, check_slot, end_run, nearest_point
 from ..kernels.grid import FREE, _counts
@@ -64,7 +64,7 @@ DEFAULT_FILE = "calibration_default.yaml"
 # (forward, lateral m/s, yaw rad/s; NaN where the decision cannot use them), and 9: a
 # bound on its centre's speed (m/s)
 CCW, CW, SPEED_BOUND, N_RATES = 3, 6, 9, 10
-TWO_PI, INV_TWO_PI = 2.0 * math.pi, 0.5 / math.pi
+INV_TWO_PI = 0.5 / math.pi
 
 
 def default_calibration() -> Path:
@@ -141,12 +141,13 @@ def _turn_yaw_jump(p):
 
 
 @njit(**INLINE_JIT)
-def draw_rates(p, s, rate, chi, psi, mode, lo, hi, reverse, decision_s):
+def draw_rates(p, s, rate, chi, psi, mode, lo, hi, reverse, decision_s, yaw_jump):
     """Draw the decision's rates of the situations the robot can be in (the others NaN):
     the turn towards chi if it is turning or turns at once; translation unless that turn
     surely lasts the whole decision; the turn its translating yaw drift leads to (the
     sense opposite to the drift) if the drift could take the heading error past
-    heading_hi; every set with reverse driving. Then rate[SPEED_BOUND]."""
+    heading_hi; every set with reverse driving. Then rate[SPEED_BOUND]. yaw_jump:
+    _turn_yaw_jump(p)."""
     if reverse:
         for base in (0, CCW, CW):
             _draw_set(p, s, rate, base)
@@ -159,7 +160,7 @@ def draw_rates(p, s, rate, chi, psi, mode, lo, hi, reverse, decision_s):
             base = CCW if e > 0 else CW
             _draw_set(p, s, rate, base)
             translates = (abs(rate[base + 2]) * decision_s * 1.01 + 1e-9
-                          >= abs(e) - lo - _turn_yaw_jump(p))
+                          >= abs(e) - lo - yaw_jump)
         if translates:
             _draw_set(p, s, rate, 0)
             drift = rate[2]
@@ -178,10 +179,11 @@ def draw_rates(p, s, rate, chi, psi, mode, lo, hi, reverse, decision_s):
 @njit(**JIT)
 def draw_decision(p, rng, moving, rates, chi, psi, mode, lo, hi, reverse, decision_s):
     """draw_rates of every moving robot."""
+    yaw_jump = _turn_yaw_jump(p)
     for r in range(moving.shape[0]):
         if moving[r]:
             draw_rates(p, rng[r], rates[r], chi[r], psi[r], mode[r], lo, hi, reverse,
-                       decision_s)
+                       decision_s, yaw_jump)
 
 
 @njit(**SERIAL_JIT)
@@ -437,6 +439,7 @@ def decide_run(world, rules, geo, s, checks, p, srng, active3, rates, rates3, ch
     """surrogate_decision for run r alone (it touches only run r's robots); an advance
     spans at most max_h check intervals."""
     slots, n = s.x.shape[1], s.x.shape[2]
+    yaw_jump = _turn_yaw_jump(p)
     for k in range(slots):
         first = (r * slots + k) * n
         any_moving = False
@@ -445,7 +448,7 @@ def decide_run(world, rules, geo, s, checks, p, srng, active3, rates, rates3, ch
                 any_moving = True
                 b = first + i
                 draw_rates(p, srng[b], rates[b], chi[b], psi[b], mode[b], lo, hi, reverse,
-                           geo.decision_s)
+                           geo.decision_s, yaw_jump)
                 # the switches due at the decision's start, before the horizon (which then
                 # needs no jump margin for them)
                 e, _ = _error(chi[b], psi[b], reverse)
