@@ -401,10 +401,13 @@ def _horizon(world, rules, geo, s, moving, rates, x_m, y_m, chi, psi, mode, move
         px, py = nearest_point(cx, world.size), nearest_point(cy, world.size)
         d = min(reach[i, px, py] - 0.5 - max(abs(cx - px), abs(cy - py)),
                 cx - geo.board_lo, geo.board_hi - cx, cy - geo.board_lo, geo.board_hi - cy)
+        v = rates[r, p, i, SPEED_BOUND]
+        v_max = max(v_max, v)
+        if d >= 100.0 * (v * t_left + 2.0 * jump):
+            continue        # not even at full speed with a jump
         t = _safe_time(d / 100.0, rates[r, p, i], chi[b], psi[b], mode[b], moved[b], lo, hi,
                        reverse, t_left, jump)
         h = min(h, np.int64(min(t * per_interval, float(limit))))
-        v_max = max(v_max, rates[r, p, i, SPEED_BOUND])
     collision_d = math.sqrt(rules.collision_d2)
     far = 100.0 * (2.0 * v_max * limit * geo.check_s + 4.0 * jump) + collision_d
     for i in range(n):
@@ -419,6 +422,10 @@ def _horizon(world, rules, geo, s, moving, rates, x_m, y_m, chi, psi, mode, move
             if d2 > far * far:
                 continue
             room = (math.sqrt(d2) - collision_d) / 100.0
+            v = rates[r, p, i, SPEED_BOUND] * moving[r, p, i] + (
+                rates[r, p, j, SPEED_BOUND] * moving[r, p, j])
+            if room >= v * t_left + 4.0 * jump:
+                continue    # not even at full speed with a jump each
             v = 0.0
             for k in (i, j):
                 if moving[r, p, k]:
