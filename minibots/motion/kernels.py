@@ -11,8 +11,9 @@ array shaped (runs, slots, robots). One decision is three calls:
    instead (the environments of ``minibots.envs``, which play one slot).
 2. After every check interval of the motion model, ``check_decisions``: failures and
    arrivals at the current poses. A robot whose nearest lattice point is its goal stops
-   there; a failure stops the whole episode's robots (the decision is cut short).
-3. ``end_decisions``: distances, gradient signs, rewards (kept in ``Slots.reward``) and
+   there; a failure stops the whole episode's robots (the decision is cut short). The
+   checks keep each robot's squared distance to its nearest counted robot (``d2_new``).
+3. ``end_decisions``: with the last check's distances, the gradient signs, rewards (kept in ``Slots.reward``) and
    states of the decision, the Q updates, and the bookkeeping of episodes that ended.
 
 The rules are the grid's (method.md section 4, ``kernels.grid``) with centres in cm instead
@@ -258,16 +259,12 @@ def check_slot(world, rules, geo, s, moving, x_m, y_m, r, p, elapsed_s, chords):
             s.arrived[r, p, i] = True
             moving[r, p, i] = False
             s.arrive_s[r, p, i] = s.t[r, p] * geo.decision_s + elapsed_s
+    # a robot collides iff its nearest counted robot is within the body diameter
+    nearest_d2(world, rules, s.x[r, p], s.y[r, p], s.parked[r, p], s.d2_new[r, p])
     for i in range(n):
-        for j in range(i + 1, n):
-            if not _counts(s.parked[r, p], i, j, rules.parked_obstacles):
-                continue
-            dx = s.x[r, p, i] - s.x[r, p, j]
-            dy = s.y[r, p, i] - s.y[r, p, j]
-            if dx * dx + dy * dy <= cd2:
-                s.fail[r, p, i] |= COLLISION
-                s.fail[r, p, j] |= COLLISION
-                failed = True
+        if s.d2_new[r, p, i] <= cd2:
+            s.fail[r, p, i] |= COLLISION
+            failed = True
     still = 0
     for i in range(n):
         if failed:
@@ -281,7 +278,8 @@ def check_decisions(world, rules, geo, s, moving, x_m, y_m, elapsed_s):
     """Checks after a check interval: x_m, y_m (runs, slots, robots) are the motion
     model's centres in m, elapsed_s the time into the decision. Adds the travelled
     distance (chords between checks), stops robots on their goal and every robot of an
-    episode with a failure. Returns the number of robots still moving."""
+    episode with a failure; d2_new gets the nearest-robot distances (``nearest_d2``) of
+    every slot with a robot still moving. Returns the number of robots still moving."""
     runs, slots, n = s.x.shape
     still = 0
     for r in range(runs):
@@ -301,8 +299,7 @@ def end_run(q, world, rules, geo, rng, s, r, learn, counters, stats):
         if not s.live[r, p]:
             continue
         x, y, parked = s.x[r, p], s.y[r, p], s.parked[r, p]
-        d2n = s.d2_new[r, p]
-        nearest_d2(world, rules, x, y, parked, d2n)
+        d2n = s.d2_new[r, p]    # as of the decision's last check, at these centres
         any_fail = False
         for i in range(n):
             any_fail |= s.fail[r, p, i] != 0
