@@ -141,8 +141,9 @@ def _turn_yaw_jump(p):
 
 
 @njit(**INLINE_JIT)
-def draw_rates(p, s, rate, chi, psi, mode, lo, hi, reverse, decision_s, yaw_jump):
-    """Draw the decision's rates of the situations the robot can be in (the others NaN):
+def draw_rates(p, s, rate, e, mode, lo, hi, reverse, decision_s, yaw_jump):
+    """Draw the decision's rates of the situations the robot can be in (the others NaN),
+    e being its heading error to chi (wrapped; unused with reverse driving):
     the turn towards chi if it is turning or turns at once; translation unless that turn
     surely lasts the whole decision; the turn its translating yaw drift leads to (the
     sense opposite to the drift) if the drift could take the heading error past
@@ -154,7 +155,6 @@ def draw_rates(p, s, rate, chi, psi, mode, lo, hi, reverse, decision_s, yaw_jump
     else:
         for k in range(SPEED_BOUND):
             rate[k] = np.nan
-        e = _wrap(chi - psi)
         translates = True
         if mode == ROTATE or abs(e) >= hi - 1e-9:
             base = CCW if e > 0 else CW
@@ -182,7 +182,7 @@ def draw_decision(p, rng, moving, rates, chi, psi, mode, lo, hi, reverse, decisi
     yaw_jump = _turn_yaw_jump(p)
     for r in range(moving.shape[0]):
         if moving[r]:
-            draw_rates(p, rng[r], rates[r], chi[r], psi[r], mode[r], lo, hi, reverse,
+            draw_rates(p, rng[r], rates[r], _wrap(chi[r] - psi[r]), mode[r], lo, hi, reverse,
                        decision_s, yaw_jump)
 
 
@@ -454,11 +454,11 @@ def decide_run(world, rules, geo, s, checks, p, srng, active3, rates, rates3, ch
             if active3[r, k, i]:
                 any_moving = True
                 b = first + i
-                draw_rates(p, srng[b], rates[b], chi[b], psi[b], mode[b], lo, hi, reverse,
-                           geo.decision_s, yaw_jump)
+                e, _ = _error(chi[b], psi[b], reverse)
+                draw_rates(p, srng[b], rates[b], e, mode[b], lo, hi, reverse, geo.decision_s,
+                           yaw_jump)
                 # the switches due at the decision's start, before the horizon (which then
                 # needs no jump margin for them)
-                e, _ = _error(chi[b], psi[b], reverse)
                 (x[b], y[b], psi[b], cpsi[b], spsi[b], mode[b], moved[b],
                  jump_now) = _enter(p, srng[b], e, x[b], y[b], psi[b], cpsi[b], spsi[b],
                                     mode[b], moved[b], hi)
@@ -501,7 +501,8 @@ def play_run(q, world, rules, geo, rng, s, r, last_episode, learn, counters, sta
              checks, p, srng, active3, rates, rates3, chi, x, y, x3, y3, psi, cpsi, spsi,
              mode, moved, lo, hi, reverse, jump, reach, max_h, max_decisions):
     """surrogate_play for run r alone (q, rng, counters, stats: that run's); returns
-    (its episodes ended, whether it has played them all or could not draw a start)."""
+    (its episodes ended, whether it has played them all or could not draw a start). chi is
+    s.chi, flat."""
     slots, n = s.x.shape[1], s.x.shape[2]
     ended = 0
     for _ in range(max_decisions):
@@ -520,7 +521,6 @@ def play_run(q, world, rules, geo, rng, s, r, last_episode, learn, counters, sta
                     spsi[b] = math.sin(psi[b])
                     mode[b] = TRANSLATE
                     moved[b] = REST
-                chi[b] = s.chi[r, k, i]
         decide_run(world, rules, geo, s, checks, p, srng, active3, rates, rates3, chi, x, y,
                    x3, y3, psi, cpsi, spsi, mode, moved, lo, hi, reverse, jump, reach, max_h,
                    r)
@@ -613,8 +613,8 @@ class SurrogateMover:
         """surrogate_play on this mover's buffers (see lockstep.play)."""
         return surrogate_play(q, world, rules, geo, rng, slots, last_episode, learn,
                               counters, stats, checks, self.params, self.rng, self.moving,
-                              self.rates, self.rates3, self.chi, self.x, self.y, self.x_m,
-                              self.y_m, self.psi, self.cpsi, self.spsi, self.mode, self.moved,
+                              self.rates, self.rates3, slots.chi.reshape(-1), self.x, self.y,
+                              self.x_m, self.y_m, self.psi, self.cpsi, self.spsi, self.mode, self.moved,
                               self.lo, self.hi, self.reverse, self.jump, special_reach(world),
                               self.max_horizon, max_decisions)
 
