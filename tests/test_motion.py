@@ -430,6 +430,9 @@ def test_surrogate_check_skipping_changes_no_event(policy, scenario):
     for key, path in sparse.paths.items():
         np.testing.assert_allclose(np.array(path), np.array(dense.paths[key]), rtol=0,
                                    atol=1e-9)
+    for key, rewards in sparse.rewards.items():   # scored with the last check's distances
+        np.testing.assert_allclose(np.array(rewards), np.array(dense.rewards[key]), rtol=0,
+                                   atol=1e-9)
     np.testing.assert_array_equal(sparse.arrival, dense.arrival)
     np.testing.assert_array_equal(sparse.robot_flags, dense.robot_flags)
     if policy == "up-right":

@@ -273,6 +273,17 @@ def check_slot(world, rules, geo, s, moving, x_m, y_m, r, p, elapsed_s, chords):
     return still
 
 
+@njit(**INLINE_JIT)
+def settle_slot(world, rules, s, moving, x_m, y_m, r, p):
+    """check_slot where no check can fire (as the surrogate's horizon proves): the moving
+    robots' centres and the nearest-robot distances (chords=False)."""
+    for i in range(s.x.shape[2]):
+        if moving[r, p, i]:
+            s.x[r, p, i] = 100.0 * x_m[r, p, i]
+            s.y[r, p, i] = 100.0 * y_m[r, p, i]
+    nearest_d2(world, rules, s.x[r, p], s.y[r, p], s.parked[r, p], s.d2_new[r, p])
+
+
 @njit(**JIT)
 def check_decisions(world, rules, geo, s, moving, x_m, y_m, elapsed_s):
     """Checks after a check interval: x_m, y_m (runs, slots, robots) are the motion

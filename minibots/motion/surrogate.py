@@ -19,9 +19,9 @@ stream, so results do not depend on threads or batching.
 A decision (``surrogate_decision``) advances a slot's robots by as many check intervals
 at once as no check could fire in (``_horizon``: no robot can reach a zone or goal cell
 or the edge of the board, no pair can close to a body diameter, with
-margins for the switch jumps), checking after each such advance: the checks fire at the
-intervals they would fire at if made after every interval (tested), at a fraction of the
-cost.
+margins for the switch jumps), or by one interval where a check may fire, checking after
+that one only: the checks fire at the intervals they would fire at if made after every
+interval (tested), at a fraction of the cost.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ from ..kernels.options import INLINE_JIT, JIT, PARALLEL_JIT, SERIAL_JIT
 from ..kernels.rng import normal
 from ..physics.dynamics import TWO_PI, cos_sinc, rotate
 from . import calibrate as cal
-from .kernels import begin_run, check_slot, end_run, nearest_point
+from .kernels import begin_run, check_slot, end_run, nearest_point, settle_slot
 from ..kernels.grid import FREE, _counts
 
 SURROGATE_PURPOSE = 4      # seeding purpose of the surrogate's streams
@@ -386,8 +386,9 @@ def _horizon(world, rules, geo, s, moving, rates, x_m, y_m, chi, psi, mode, move
     """Check intervals slot (r, p) can advance with no check able to fire: no moving
     robot can reach a lattice cell where ``place`` reports something (``reach``) or the
     board's edge, and no counted pair can close to a body diameter (2 jumps of margin for
-    each robot that can switch mode, ``_jumps``). At least 1. Pairs too far apart to
-    close in ``limit`` intervals at the slot's largest speed bound are skipped."""
+    each robot that can switch mode, ``_jumps``); 0 if a check may fire within the first
+    interval. Pairs too far apart to close in ``limit`` intervals at the slot's largest
+    speed bound are skipped."""
     n = s.x.shape[2]
     per_interval = (1.0 - 1e-12) / geo.check_s
     t_left = limit * geo.check_s
@@ -435,9 +436,9 @@ def _horizon(world, rules, geo, s, moving, rates, x_m, y_m, chi, psi, mode, move
                               reverse, t_left):
                         room -= 2.0 * jump
             if room <= 0.0:
-                return 1
+                return 0
             h = min(h, np.int64(min(room / v * per_interval, float(limit))))
-    return max(h, 1)
+    return max(h, 0)
 
 
 @njit(**INLINE_JIT)
@@ -467,6 +468,10 @@ def decide_run(world, rules, geo, s, checks, p, srng, active3, rates, rates3, ch
         while any_moving and t < checks:
             h = _horizon(world, rules, geo, s, active3, rates3, x3, y3, chi, psi, mode,
                          moved, r, k, jump, reach, lo, hi, reverse, min(checks - t, max_h))
+            # h intervals where no check can fire need none; the dense reference
+            # (max_h 1) checks after every interval all the same
+            proven = h > 0 and max_h > 1
+            h = max(h, 1)
             for i in range(n):
                 if not active3[r, k, i]:
                     continue
@@ -477,8 +482,11 @@ def decide_run(world, rules, geo, s, checks, p, srng, active3, rates, rates3, ch
                                         lo, hi, reverse)
                 s.path_cm[r, k, i] += 100.0 * dist
             t += h
-            if check_slot(world, rules, geo, s, active3, x3, y3, r, k, t * geo.check_s,
-                          False) == 0:
+            if proven:
+                if t == checks:
+                    settle_slot(world, rules, s, active3, x3, y3, r, k)
+            elif check_slot(world, rules, geo, s, active3, x3, y3, r, k, t * geo.check_s,
+                            False) == 0:
                 break
 
 
@@ -487,9 +495,11 @@ def surrogate_decision(world, rules, geo, s, checks, p, srng, active3, rates, ra
                        y, x3, y3, psi, cpsi, spsi, mode, moved, lo, hi, reverse, jump, reach,
                        max_h):
     """One decision of every slot: draw the rates, then advance each slot's robots by as
-    many check intervals at once as no check could fire in (``_horizon``), checking after
-    each advance, so every check fires at the interval it would fire at if made after
-    every interval. The travelled distance is the model's own (segments and jumps)."""
+    many check intervals at once as no check could fire in (``_horizon``), or by one
+    interval when a check may fire in it, then checking (only the centres and distances
+    at the decision's end after a proven advance), so every check fires at the interval it
+    would fire at if made after every interval. The travelled distance is the model's own
+    (segments and jumps)."""
     for r in range(s.x.shape[0]):
         decide_run(world, rules, geo, s, checks, p, srng, active3, rates, rates3, chi, x, y,
                    x3, y3, psi, cpsi, spsi, mode, moved, lo, hi, reverse, jump, reach, max_h,
