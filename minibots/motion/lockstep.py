@@ -36,8 +36,11 @@ from .kernels import (MOTION_STAT_COLUMNS, Geometry, Slots, begin_decisions,
 
 PHYSICAL_MODELS = ("surrogate", "ode")
 EVAL_SLOTS = 256       # test episodes of a run played at once (enough robots for all cores)
-FUSED_ROBOT_DECISIONS = 100_000   # a fused mover.play call plays about this many robot-
-# decisions (at least 50 decisions), so calls are few but progress reports frequent
+# A fused mover.play call plays about this many robot-decisions (at least 50 decisions):
+# each call ends with its threads waiting for the slowest run, so calls are long (about
+# 50 ms of surrogate training on 2 cores; 3 % faster than at 100,000) but progress reports
+# still several a second.
+FUSED_ROBOT_DECISIONS = 400_000
 
 
 def geometry(config: Config) -> Geometry:
