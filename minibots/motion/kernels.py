@@ -13,8 +13,9 @@ array shaped (runs, slots, robots). One decision is three calls:
    arrivals at the current poses. A robot whose nearest lattice point is its goal stops
    there; a failure stops the whole episode's robots (the decision is cut short). The
    checks keep each robot's squared distance to its nearest counted robot (``d2_new``).
-3. ``end_decisions``: with the last check's distances, the gradient signs, rewards (kept in ``Slots.reward``) and
-   states of the decision, the Q updates, and the bookkeeping of episodes that ended.
+3. ``end_decisions``: with the last check's distances, the gradient signs, rewards (kept
+   in ``Slots.reward``) and states of the decision, the Q updates, and the bookkeeping of
+   episodes that ended.
 
 The rules are the grid's (method.md section 4, ``kernels.grid``) with centres in cm instead
 of lattice points: the state uses the nearest lattice point, d_i, g_i and dist_ij the

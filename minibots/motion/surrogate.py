@@ -624,8 +624,9 @@ class SurrogateMover:
         return surrogate_play(q, world, rules, geo, rng, slots, last_episode, learn,
                               counters, stats, checks, self.params, self.rng, self.moving,
                               self.rates, self.rates3, slots.chi.reshape(-1), self.x, self.y,
-                              self.x_m, self.y_m, self.psi, self.cpsi, self.spsi, self.mode, self.moved,
-                              self.lo, self.hi, self.reverse, self.jump, special_reach(world),
+                              self.x_m, self.y_m, self.psi, self.cpsi, self.spsi, self.mode,
+                              self.moved, self.lo, self.hi, self.reverse, self.jump,
+                              special_reach(world),
                               self.max_horizon, max_decisions)
 
     def decide(self, world, rules, geo, slots, checks) -> None:

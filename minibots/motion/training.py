@@ -8,10 +8,11 @@ serial per decision; the physics is per robot), so results do not depend on the 
 count.
 
 Episodes are played in waves of at most WAVE_SLOTS[model] x parallel_episodes per run; a
-wave ends when all its episodes have ended, and waves also end at the learning-curve points. Between
-waves nothing but the tables and generator states carries over (each wave's motion model is
-seeded from (train.seed, first episode of the wave)), so a checkpoint between waves resumes
-bit-identically; Ctrl-C / SIGTERM stop at the end of a wave.
+wave ends when all its episodes have ended, and waves also end at the learning-curve
+points. Between waves nothing but the tables and generator states carries over (each
+wave's motion model is seeded from (train.seed, first episode of the wave)), so a
+checkpoint between waves resumes bit-identically; Ctrl-C / SIGTERM stop at the end of a
+wave.
 """
 
 from __future__ import annotations
