@@ -141,6 +141,31 @@ def _normals(state, n):
     return out
 
 
+@njit
+def _normals_in_registers(state, n, run):
+    """n draws of normal_words, the state words stored back every ``run`` draws."""
+    out = np.empty(n)
+    s0, s1, s2, s3 = state[0], state[1], state[2], state[3]
+    for i in range(n):
+        out[i], s0, s1, s2, s3 = krng.normal_words(state, s0, s1, s2, s3)
+        if (i + 1) % run == 0:
+            state[0], state[1], state[2], state[3] = s0, s1, s2, s3
+    return out
+
+
+@pytest.mark.parametrize("run", [1, 3, 7])
+def test_normal_words_draws_as_normal(run):
+    """Draws with the state in registers equal normal's, edge cases (tail, wedge) included,
+    and the stored-back state is normal's."""
+    a = seeding.states(13, 1, seeding.TRAIN)[0].copy()
+    b = a.copy()
+    n = 21 * 1000
+    words = _normals_in_registers(a, n, run)
+    plain = _normals(b, n)
+    assert np.array_equal(words, plain) and np.array_equal(a, b)
+    assert np.abs(plain).max() > krng.ZIG_R     # the tail case was taken
+
+
 # ------------------------------------------------------------------------ joint step
 
 def _near(rnd, px, py, radius):

@@ -20,12 +20,8 @@ def _rotl(x, k):
 
 
 @njit(**INLINE_JIT)
-def next_u64(s):
-    """Advance state ``s`` (uint64[4]) and return the next 64-bit output."""
-    s0 = s[0]
-    s1 = s[1]
-    s2 = s[2]
-    s3 = s[3]
+def _step(s0, s1, s2, s3):
+    """One xoshiro256** step of the four state words: (output, the new words)."""
     result = _rotl(s1 * np.uint64(5), 7) * np.uint64(9)
     t = s1 << np.uint64(17)
     s2 ^= s0
@@ -34,6 +30,13 @@ def next_u64(s):
     s0 ^= s3
     s2 ^= t
     s3 = _rotl(s3, 45)
+    return result, s0, s1, s2, s3
+
+
+@njit(**INLINE_JIT)
+def next_u64(s):
+    """Advance state ``s`` (uint64[4]) and return the next 64-bit output."""
+    result, s0, s1, s2, s3 = _step(s[0], s[1], s[2], s[3])
     s[0] = s0
     s[1] = s1
     s[2] = s2
@@ -88,12 +91,17 @@ _U52 = np.float64(1.0 / 4503599627370496.0)  # 2**-52
 
 
 @njit(**INLINE_JIT)
-def _layer_draw(s):
+def _split(u):
     """One output split for the ziggurat: (layer index from the low 7 bits, signed uniform
     in (-1, 1) from the top 53)."""
-    u = next_u64(s)
     return (np.int64(u & _ZIG_MASK),
             np.float64(np.int64(u >> np.uint64(11)) - np.int64(4503599627370496)) * _U52)
+
+
+@njit(**INLINE_JIT)
+def _layer_draw(s):
+    """_split of the next output of s."""
+    return _split(next_u64(s))
 
 
 @njit(**INLINE_JIT)
@@ -106,6 +114,23 @@ def normal(s):
     if abs(w) < ZIG_K[i]:
         return w * ZIG_X[i]
     return _normal_edge(s, i, w)
+
+
+@njit(**INLINE_JIT)
+def normal_words(s, s0, s1, s2, s3):
+    """normal(s) with s's state words held by the caller (s0-s3; s itself is stale until
+    the caller stores them): (the draw, the new words). Draws in a row keep the state in
+    registers instead of storing and reloading it each time; the same draws as normal."""
+    u, s0, s1, s2, s3 = _step(s0, s1, s2, s3)
+    i, w = _split(u)
+    if abs(w) < ZIG_K[i]:
+        return w * ZIG_X[i], s0, s1, s2, s3
+    s[0] = s0
+    s[1] = s1
+    s[2] = s2
+    s[3] = s3
+    z = _normal_edge(s, i, w)
+    return z, s[0], s[1], s[2], s[3]
 
 
 @njit(**SERIAL_JIT)

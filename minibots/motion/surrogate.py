@@ -38,7 +38,7 @@ from .. import seeding
 from ..config import Config, decision_seconds
 from ..errors import MinibotsError
 from ..kernels.options import INLINE_JIT, JIT, PARALLEL_JIT, SERIAL_JIT
-from ..kernels.rng import normal
+from ..kernels.rng import normal, normal_words
 from ..physics.dynamics import TWO_PI, cos_sinc, rotate
 from . import calibrate as cal
 from .kernels import begin_run, check_slot, end_run, nearest_point, settle_slot
@@ -129,9 +129,16 @@ def _wrap(a):
 
 @njit(**INLINE_JIT)
 def _draw_set(p, s, rate, base):
-    """Draw one situation's three rates into rate[base:base + 3]."""
+    """Draw one situation's three rates into rate[base:base + 3] (the generator's state in
+    registers meanwhile)."""
+    s0, s1, s2, s3 = s[0], s[1], s[2], s[3]
     for k in range(base, base + 3):
-        rate[k] = p[2 * k] + p[2 * k + 1] * normal(s)
+        z, s0, s1, s2, s3 = normal_words(s, s0, s1, s2, s3)
+        rate[k] = p[2 * k] + p[2 * k + 1] * z
+    s[0] = s0
+    s[1] = s1
+    s[2] = s2
+    s[3] = s3
 
 
 @njit(**INLINE_JIT)
