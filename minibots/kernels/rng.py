@@ -34,13 +34,19 @@ def _step(s0, s1, s2, s3):
 
 
 @njit(**INLINE_JIT)
-def next_u64(s):
-    """Advance state ``s`` (uint64[4]) and return the next 64-bit output."""
-    result, s0, s1, s2, s3 = _step(s[0], s[1], s[2], s[3])
+def store_words(s, s0, s1, s2, s3):
+    """Write the four state words back into the state array s."""
     s[0] = s0
     s[1] = s1
     s[2] = s2
     s[3] = s3
+
+
+@njit(**INLINE_JIT)
+def next_u64(s):
+    """Advance state ``s`` (uint64[4]) and return the next 64-bit output."""
+    result, s0, s1, s2, s3 = _step(s[0], s[1], s[2], s[3])
+    store_words(s, s0, s1, s2, s3)
     return result
 
 
@@ -110,25 +116,21 @@ def normal(s):
     the layer, its top 53 bits a signed uniform; about 99 % of draws take one output and
     no transcendental function. That case is inlined; the rest is a call (_normal_edge),
     whose loops would swell every caller's compile time."""
-    i, w = _layer_draw(s)
-    if abs(w) < ZIG_K[i]:
-        return w * ZIG_X[i]
-    return _normal_edge(s, i, w)
+    z, s0, s1, s2, s3 = normal_words(s, s[0], s[1], s[2], s[3])
+    store_words(s, s0, s1, s2, s3)
+    return z
 
 
 @njit(**INLINE_JIT)
 def normal_words(s, s0, s1, s2, s3):
     """normal(s) with s's state words held by the caller (s0-s3; s itself is stale until
     the caller stores them): (the draw, the new words). Draws in a row keep the state in
-    registers instead of storing and reloading it each time; the same draws as normal."""
+    registers instead of storing and reloading it each time."""
     u, s0, s1, s2, s3 = _step(s0, s1, s2, s3)
     i, w = _split(u)
     if abs(w) < ZIG_K[i]:
         return w * ZIG_X[i], s0, s1, s2, s3
-    s[0] = s0
-    s[1] = s1
-    s[2] = s2
-    s[3] = s3
+    store_words(s, s0, s1, s2, s3)
     z = _normal_edge(s, i, w)
     return z, s[0], s[1], s[2], s[3]
 

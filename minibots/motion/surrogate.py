@@ -38,7 +38,7 @@ from .. import seeding
 from ..config import Config, decision_seconds
 from ..errors import MinibotsError
 from ..kernels.options import INLINE_JIT, JIT, PARALLEL_JIT, SERIAL_JIT
-from ..kernels.rng import normal, normal_words
+from ..kernels.rng import normal, normal_words, store_words
 from ..physics.dynamics import TWO_PI, cos_sinc, rotate
 from . import calibrate as cal
 from .kernels import begin_run, check_slot, end_run, nearest_point, settle_slot
@@ -135,10 +135,7 @@ def _draw_set(p, s, rate, base):
     for k in range(base, base + 3):
         z, s0, s1, s2, s3 = normal_words(s, s0, s1, s2, s3)
         rate[k] = p[2 * k] + p[2 * k + 1] * z
-    s[0] = s0
-    s[1] = s1
-    s[2] = s2
-    s[3] = s3
+    store_words(s, s0, s1, s2, s3)
 
 
 @njit(**INLINE_JIT)
