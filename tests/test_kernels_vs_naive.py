@@ -21,7 +21,7 @@ sys.path.insert(0, os.path.dirname(__file__))
 import naive  # noqa: E402
 from minibots import seeding  # noqa: E402
 from minibots.config import from_dict  # noqa: E402
-from minibots.kernels import grid, learning, rng as krng  # noqa: E402
+from minibots.kernels import grid, intrinsics, learning, rng as krng  # noqa: E402
 from minibots.world import build_rules, build_world_for  # noqa: E402
 
 # A 2-robot scenario on a smaller board (20 cm): goals left of and below the zone, starts
@@ -98,6 +98,43 @@ def test_xoshiro_matches_kernel_rng():
         else:
             assert bool(krng.coin(state)) == twin.coin()
     assert np.array_equal(state, twin.state())
+
+
+@njit
+def _tied_actions(q, i, s, t, two):
+    return intrinsics.tied_actions(q, i, s, t, two)
+
+
+@pytest.mark.parametrize("tables", [1, 2])
+def test_tied_actions_is_the_mask_of_a_plain_argmax(tables):
+    """The vector argmax mask against a loop, on rows with ties (values drawn from a few
+    levels, -0.0 and 0.0 among them), for each table and for A + B."""
+    gen = np.random.default_rng(5)
+    levels = np.array([-0.0, 0.0, -1.5, 0.25, -0.75, 1e-300, -3.0])
+    q = gen.choice(levels, size=(2, 40, tables, 8))
+    q[1, 3] = 0.0    # every action tied
+    for i, s in itertools.product(range(2), range(40)):
+        for t, two in [(t, False) for t in range(tables)] + [(0, True)] * (tables == 2):
+            values = q[i, s, t] + (q[i, s, 1] if two else 0.0)
+            want = sum(1 << a for a in range(8) if values[a] == values.max())
+            assert _tied_actions(q, i, s, t, two) == want, (i, s, t, two)
+
+
+@njit
+def _stack_copy_then_draw(state):
+    s = intrinsics.stack_copy(state, 4)
+    first = krng.next_u64(s)
+    second = krng.next_u64(s)
+    return first, second, s[0], s[1], s[2], s[3]
+
+
+def test_stack_copy_draws_like_the_array_and_leaves_it_alone():
+    state = seeding.states(3, 1, seeding.TRAIN)[0].copy()
+    before = state.copy()
+    first, second, *words = _stack_copy_then_draw(state)
+    assert np.array_equal(state, before)
+    assert (first, second) == (krng.next_u64(state), krng.next_u64(state))
+    assert np.array_equal(np.array(words, np.uint64), state)
 
 
 def test_ziggurat_layers_have_equal_areas():

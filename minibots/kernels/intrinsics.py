@@ -1,17 +1,27 @@
-"""LLVM intrinsics numba does not expose: a cache prefetch and two bit counts.
+"""LLVM intrinsics numba does not expose: a cache prefetch, a vector argmax mask, two bit
+counts and a stack copy of a small array.
 
 ``prefetch``: each robot-step reads the table row of its next state, a random cache line
 of a table set (4 robots, 8,649 states, two tables: 4.4 MB per run) that does not stay in
 cache. Requesting every robot's row as soon as its next state is known lets the misses of
 all robots overlap instead of queueing one behind the other.
 
-``popcount`` / ``lowest_bit``: the greedy argmax keeps its tied actions as a bit mask, so
-counting and picking ties costs a few instructions instead of two more passes.
+``tied_actions``: the greedy argmax over a table row (8 actions) as a few vector
+instructions: the row (or the sum of both rows of double Q) is loaded as two 4-wide
+vectors, its maximum found by a shuffle tree, and the actions equal to it returned as a
+bit mask. Maximum and equality are exact, so the mask is the one a scalar loop finds.
+``popcount`` / ``lowest_bit`` then count and pick ties in a few instructions.
+
+``stack_copy``: a run's generator state (4 words) copied to the stack for one episode.
+Numba cannot tell that the state array and the tables never overlap, so every draw would
+store the state and load it back; a stack copy that never escapes lives in registers.
 """
 
 from llvmlite import ir
 from numba.core import cgutils, types
 from numba.extending import intrinsic
+
+from .grid import N_ACTIONS
 
 
 @intrinsic
@@ -59,3 +69,84 @@ def popcount(typingctx, x):
 def lowest_bit(typingctx, x):
     """Index of the lowest set bit of a non-zero integer (as int64)."""
     return types.int64(x), _int64_unary("llvm.cttz.i64", 1)
+
+
+
+@intrinsic
+def tied_actions(typingctx, q, i, s, t, two):
+    """Bit mask of the actions a with the largest value v(a) at row q[i, s, t, :] (8
+    actions), v(a) = q[i, s, t, a] + (q[i, s, 1, a] if two else 0.0). q is a C-contiguous
+    4-D float64 array holding no NaN."""
+    if not (isinstance(q, types.Array) and q.ndim == 4 and q.layout == "C"
+            and q.dtype == types.float64):
+        return None
+    sig = types.int64(q, i, s, t, two)
+
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        zero = context.get_constant(types.intp, 0)
+        one = context.get_constant(types.intp, 1)
+        i_, s_, t_ = [context.cast(builder, v, ty, types.intp)
+                      for v, ty in zip(args[1:4], signature.args[1:4])]
+        two_ = context.cast(builder, args[4], signature.args[4], types.boolean)
+        f64 = ir.DoubleType()
+        vec = ir.VectorType(f64, N_ACTIONS)
+        # The second row only for double Q (single Q has no q[i, s, 1]): else row t again.
+        t2 = builder.select(two_, one, t_)
+        rows = [builder.load(builder.bitcast(
+            cgutils.get_item_pointer(context, builder, aryty, ary, [i_, s_, k, zero]),
+            vec.as_pointer()), align=8) for k in (t_, t2)]
+        other = builder.select(two_, rows[1], ir.Constant(vec, [0.0] * N_ACTIONS))
+        v = builder.fadd(rows[0], other)
+
+        def vmax(a, b):
+            return builder.select(builder.fcmp_ordered(">", b, a), b, a)
+
+        def half(x, lo, n):
+            return builder.shuffle_vector(x, x, ir.Constant(
+                ir.VectorType(ir.IntType(32), n), list(range(lo, lo + n))))
+
+        m = v
+        n = N_ACTIONS
+        while n > 1:
+            n //= 2
+            m = vmax(half(m, 0, n), half(m, n, n))
+        best = builder.extract_element(m, ir.Constant(ir.IntType(32), 0))
+        splat = builder.shuffle_vector(
+            builder.insert_element(ir.Constant(vec, ir.Undefined), best,
+                                   ir.Constant(ir.IntType(32), 0)),
+            ir.Constant(vec, ir.Undefined), ir.Constant(ir.VectorType(ir.IntType(32), N_ACTIONS),
+                                                        [0] * N_ACTIONS))
+        mask = builder.bitcast(builder.fcmp_ordered("==", v, splat), ir.IntType(N_ACTIONS))
+        return builder.zext(mask, ir.IntType(64))
+
+    return sig, codegen
+
+
+@intrinsic
+def stack_copy(typingctx, a, n):
+    """A copy of the 1-D array a (n elements, n a literal) on the caller's stack: valid
+    until the calling kernel returns, so it must not escape it."""
+    if not (isinstance(a, types.Array) and a.ndim == 1 and isinstance(n, types.IntegerLiteral)):
+        return None
+    count = n.literal_value
+    result = types.Array(a.dtype, 1, "C")
+    sig = result(a, n)
+
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        src = context.make_array(aryty)(context, builder, args[0])
+        item = context.get_data_type(aryty.dtype)
+        data = cgutils.alloca_once(builder, item, size=count)   # in the entry block
+        for k in range(count):
+            index = context.get_constant(types.intp, k)
+            value = builder.load(cgutils.get_item_pointer(context, builder, aryty, src, [index]))
+            builder.store(value, builder.gep(data, [index]))
+        out = context.make_array(result)(context, builder)
+        size = context.get_constant(types.intp, context.get_abi_sizeof(item))
+        context.populate_array(out, data=data, shape=[context.get_constant(types.intp, count)],
+                               strides=[size], itemsize=size, meminfo=None)
+        return out._getvalue()
+
+    return sig, codegen

@@ -20,8 +20,8 @@ from numba import njit, prange
 from .grid import (DOUBLE, N_ACTIONS, SINGLE, SQRT2, STEP_LIMIT, draw_starts,
                    encode_state, epsilon_at, joint_step, pair_distances, shuffle_order)
 from .options import INLINE_JIT, JIT, PARALLEL_JIT, SERIAL_JIT
-from .intrinsics import lowest_bit, popcount, prefetch
-from .rng import below, coin, uniform
+from .intrinsics import lowest_bit, popcount, prefetch, stack_copy, tied_actions
+from .rng import below, coin, store_words, uniform
 
 # Columns of the per-run test statistics written by evaluate_runs.
 STAT_COLUMNS = ("episodes", "success", "no_failure", "truncated", "off_board", "zone",
@@ -56,26 +56,13 @@ class Buffers(NamedTuple):
 
 
 @njit(**INLINE_JIT)
-def _value(q, i, s, a, t, two):
-    """Q_t(s, a), or A(s, a) + B(s, a) when ``two`` (t is then 0)."""
-    return q[i, s, t, a] + (q[i, s, 1, a] if two else 0.0)
-
-
-@njit(**INLINE_JIT)
 def _argmax(q, i, s, table, rng):
     """argmax_a of table ``table`` (or of A + B when table is -1), ties broken uniformly.
 
-    Branch-light: the maximum first, then the tied actions as a bit mask; a random draw
+    Branch-light: the tied actions as a bit mask (vector instructions); a random draw
     picks the pick-th tied action (in index order) only when there are several.
     """
-    two = table < 0
-    t = max(table, 0)
-    best = _value(q, i, s, 0, t, two)
-    for a in range(1, N_ACTIONS):
-        best = max(best, _value(q, i, s, a, t, two))
-    tied = 0
-    for a in range(N_ACTIONS):
-        tied |= np.int64(_value(q, i, s, a, t, two) == best) << a
+    tied = tied_actions(q, i, s, max(table, 0), table < 0)
     count = popcount(tied)
     if count > 1:
         for _ in range(below(rng, count)):
@@ -134,8 +121,18 @@ def run_episode(q, world, rules, rng, buf, eps, learn):
     """Play one episode of one run; learn from it if ``learn``.
 
     Returns (failure flags, success, robot-steps, path cm, path moves), the path being the
-    mean over robots; flags is -1 if no start could be drawn.
+    mean over robots; flags is -1 if no start could be drawn. The generator state is held
+    on the stack (in registers) during the episode and stored back at its end.
     """
+    s = stack_copy(rng, 4)
+    result = _play(q, world, rules, s, buf, eps, learn)
+    store_words(rng, s[0], s[1], s[2], s[3])
+    return result
+
+
+@njit(**INLINE_JIT)
+def _play(q, world, rules, rng, buf, eps, learn):
+    """run_episode with the generator state rng."""
     x, y, nx, ny = buf.x, buf.y, buf.new_x, buf.new_y
     d2, d2n, g, gn = buf.d2, buf.d2_new, buf.g, buf.g_new
     state, state_new, action = buf.state, buf.state_new, buf.action
