@@ -42,8 +42,8 @@ def main() -> None:
     train(_config("f", "double", 1, 10, 1))                  # compile or load the kernels
     result = min((train(cfg) for _ in range(3)), key=lambda r: r.train_seconds)
     ns = result.train_seconds * 1e9 / result.robot_steps
-    print(f"numba, one thread: {ns:6.2f} ns/robot-step "
-          f"({result.robot_steps / result.train_seconds / 1e6:.2f} M robot-steps/s, best of 3)")
+    print(f"numba, one thread: {ns:6.2f} ns/robot-step ({1e3 / ns:.2f} M robot-steps/s, "
+          f"best of 3)")
     with tempfile.TemporaryDirectory() as tmp:
         dump = Path(tmp) / "world.txt"
         write_dump(cfg, dump)

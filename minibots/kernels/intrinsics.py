@@ -71,7 +71,6 @@ def lowest_bit(typingctx, x):
     return types.int64(x), _int64_unary("llvm.cttz.i64", 1)
 
 
-
 @intrinsic
 def tied_actions(typingctx, q, i, s, t, two):
     """Bit mask of the actions a with the largest value v(a) at row q[i, s, t, :] (8
@@ -113,11 +112,10 @@ def tied_actions(typingctx, q, i, s, t, two):
             n //= 2
             m = vmax(half(m, 0, n), half(m, n, n))
         best = builder.extract_element(m, ir.Constant(ir.IntType(32), 0))
-        splat = builder.shuffle_vector(
-            builder.insert_element(ir.Constant(vec, ir.Undefined), best,
-                                   ir.Constant(ir.IntType(32), 0)),
-            ir.Constant(vec, ir.Undefined), ir.Constant(ir.VectorType(ir.IntType(32), N_ACTIONS),
-                                                        [0] * N_ACTIONS))
+        undefined = ir.Constant(vec, ir.Undefined)
+        first = builder.insert_element(undefined, best, ir.Constant(ir.IntType(32), 0))
+        splat = builder.shuffle_vector(first, undefined, ir.Constant(
+            ir.VectorType(ir.IntType(32), N_ACTIONS), [0] * N_ACTIONS))
         mask = builder.bitcast(builder.fcmp_ordered("==", v, splat), ir.IntType(N_ACTIONS))
         return builder.zext(mask, ir.IntType(64))
 
@@ -128,7 +126,8 @@ def tied_actions(typingctx, q, i, s, t, two):
 def stack_copy(typingctx, a, n):
     """A copy of the 1-D array a (n elements, n a literal) on the caller's stack: valid
     until the calling kernel returns, so it must not escape it."""
-    if not (isinstance(a, types.Array) and a.ndim == 1 and isinstance(n, types.IntegerLiteral)):
+    if not (isinstance(a, types.Array) and a.ndim == 1
+            and isinstance(n, types.IntegerLiteral)):
         return None
     count = n.literal_value
     result = types.Array(a.dtype, 1, "C")
@@ -141,12 +140,13 @@ def stack_copy(typingctx, a, n):
         data = cgutils.alloca_once(builder, item, size=count)   # in the entry block
         for k in range(count):
             index = context.get_constant(types.intp, k)
-            value = builder.load(cgutils.get_item_pointer(context, builder, aryty, src, [index]))
-            builder.store(value, builder.gep(data, [index]))
+            source = cgutils.get_item_pointer(context, builder, aryty, src, [index])
+            builder.store(builder.load(source), builder.gep(data, [index]))
         out = context.make_array(result)(context, builder)
         size = context.get_constant(types.intp, context.get_abi_sizeof(item))
-        context.populate_array(out, data=data, shape=[context.get_constant(types.intp, count)],
-                               strides=[size], itemsize=size, meminfo=None)
+        length = context.get_constant(types.intp, count)
+        context.populate_array(out, data=data, shape=[length], strides=[size], itemsize=size,
+                               meminfo=None)
         return out._getvalue()
 
     return sig, codegen
