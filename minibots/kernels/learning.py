@@ -32,7 +32,8 @@ _PATH_CM, _PATH_STEPS, _START_FAILED = 9, 10, 11
 
 
 class Buffers(NamedTuple):
-    """One run's per-robot episode scratch: every array has one entry per robot."""
+    """One run's per-robot episode arrays (one entry per robot): the columns of its
+    Scratch."""
 
     x: np.ndarray
     y: np.ndarray
@@ -214,19 +215,35 @@ def _play(q, world, rules, rng, buf, eps, learn):
     return flags, success, robot_steps, path_cm / n, path_steps / n
 
 
+class Scratch(NamedTuple):
+    """One run's episode scratch, one row per robot (its fields side by side, so a robot's
+    values share one base address): 15 integer, 2 float and 2 boolean columns."""
+
+    ints: np.ndarray
+    floats: np.ndarray
+    bools: np.ndarray
+
+
 @njit(**JIT)
-def make_buffers(n):
+def make_scratch(n):
     """Episode scratch for one run of n robots, allocated by (and private to) its thread."""
-    i = np.zeros((15, n), np.int64)
-    f = np.zeros((2, n), np.float64)
-    b = np.zeros((2, n), np.bool_)
-    return Buffers(i[0], i[1], i[2], i[3], i[4], i[5], i[6], i[7], i[8], i[9], i[10],
-                   i[11], i[12], i[13], i[14], f[0], f[1], b[0], b[1])
+    return Scratch(np.zeros((n, 15), np.int64), np.zeros((n, 2), np.float64),
+                   np.zeros((n, 2), np.bool_))
+
+
+@njit(**INLINE_JIT)
+def _columns(scratch):
+    """The Buffers of a Scratch: its columns."""
+    i, f, b = scratch.ints, scratch.floats, scratch.bools
+    return Buffers(i[:, 0], i[:, 1], i[:, 2], i[:, 3], i[:, 4], i[:, 5], i[:, 6], i[:, 7],
+                   i[:, 8], i[:, 9], i[:, 10], i[:, 11], i[:, 12], i[:, 13], i[:, 14],
+                   f[:, 0], f[:, 1], b[:, 0], b[:, 1])
 
 
 @njit(**SERIAL_JIT)
-def train_run(q, rng, world, rules, buf, first_episode, last_episode, counters):
+def train_run(q, rng, world, rules, scratch, first_episode, last_episode, counters):
     """Serial training of one run on episodes [first_episode, last_episode)."""
+    buf = _columns(scratch)
     for e in range(first_episode, last_episode):
         flags, success, steps, _, _ = run_episode(
             q, world, rules, rng, buf, epsilon_at(rules, e), True)
@@ -244,7 +261,7 @@ def train_chunk(q, rng, world, rules, first_episode, last_episode, counters):
     counters[r] accumulates (robot-steps, training successes, start-draw failure).
     """
     for r in prange(q.shape[0]):
-        train_run(q[r], rng[r], world, rules, make_buffers(q.shape[1]), first_episode,
+        train_run(q[r], rng[r], world, rules, make_scratch(q.shape[1]), first_episode,
                   last_episode, counters[r])
 
 
@@ -267,8 +284,9 @@ def tally(out, flags, success, path_cm, path_steps):
 
 
 @njit(**SERIAL_JIT)
-def evaluate_run(q, rng, world, rules, buf, episodes, out):
+def evaluate_run(q, rng, world, rules, scratch, episodes, out):
     """Greedy test of one run; out gets the counts and sums named by STAT_COLUMNS."""
+    buf = _columns(scratch)
     out[:] = 0.0
     for _ in range(episodes):
         flags, success, _, path_cm, path_steps = run_episode(
@@ -283,4 +301,4 @@ def evaluate_run(q, rng, world, rules, buf, episodes, out):
 def evaluate_runs(q, rng, world, rules, episodes, stats):
     """Greedy test (epsilon 0, no learning) of every run on ``episodes`` fresh episodes."""
     for r in prange(q.shape[0]):
-        evaluate_run(q[r], rng[r], world, rules, make_buffers(q.shape[1]), episodes, stats[r])
+        evaluate_run(q[r], rng[r], world, rules, make_scratch(q.shape[1]), episodes, stats[r])
