@@ -75,7 +75,8 @@ def self_costs(callgrind_out: Path, lo: int, hi: int) -> Counter:
 
 
 CLASSES = {
-    "sign shifts, mostly negative-index fixes": lambda op, args: op == "sar" and args.startswith("$0x3f"),
+    "sign shifts, mostly negative-index fixes":
+        lambda op, args: op == "sar" and args.startswith("$0x3f"),
     "multiply (imul)": lambda op, args: op == "imul",
     "... by a stride spilled to the stack": lambda op, args: op == "imul" and "(%rsp)" in args,
     "load from the stack": lambda op, args: op.startswith("mov") and "(%rsp)," in args,
