@@ -33,6 +33,8 @@ NEAR, MEDIUM, FAR = 0, 1, 2
 # Algorithms.
 SINGLE, DOUBLE, DOUBLE_PAPER = 0, 1, 2
 
+_NON_NEGATIVE = np.int64(2**63 - 1)
+
 # Largest number of start draws before a start rule is declared unsatisfiable.
 MAX_START_DRAWS = 100_000
 
@@ -78,12 +80,19 @@ class Rules(NamedTuple):
 
 
 @njit(**INLINE_JIT)
+def index(v):
+    """A non-negative int64 v as LLVM can see it is: numba then drops its negative-index
+    wraparound (a compare and add per array) where v indexes an array. Costs one AND."""
+    return v & _NON_NEGATIVE
+
+
+@njit(**INLINE_JIT)
 def encode_state(world, x, y, d2, g):
     """Flat state index of (x, y, distance class, gradient sign g in {-1, 0, 1})."""
     s = x * world.size + y
     if world.state_stride == 1:
         return s
-    return (s * 3 + world.dist_class[d2]) * 3 + (g + 1)
+    return (s * 3 + world.dist_class[index(d2)]) * 3 + (g + 1)
 
 
 @njit(**JIT)
@@ -113,15 +122,14 @@ def pair_distances(world, rules, x, y, parked, d2, fail, mark_collisions):
         d2[i] = world.no_neighbour
     for i in range(n):
         for j in range(i + 1, n):
+            j = index(j)
             if not _counts(parked, i, j, rules.parked_obstacles):
                 continue
             dx = x[i] - x[j]
             dy = y[i] - y[j]
             e = dx * dx + dy * dy
-            if e < d2[i]:
-                d2[i] = e
-            if e < d2[j]:
-                d2[j] = e
+            d2[i] = min(d2[i], e)   # branch-free: which pair is nearest is data, not a pattern
+            d2[j] = min(d2[j], e)
             if mark_collisions and e <= rules.collision_d2:
                 fail[i] |= COLLISION
                 fail[j] |= COLLISION
@@ -198,10 +206,10 @@ def joint_step(world, rules, x, y, parked, d2_old, g_old, actions, order,
         arrived[i] = False
         step_len[i] = 0.0
     for m in range(n):
-        i = order[m] if rules.sequential else m
+        i = index(order[m] if rules.sequential else m)
         if parked[i]:
             continue
-        a = actions[i]
+        a = index(actions[i])
         new_x[i] = x[i] + ACTION_DX[a]
         new_y[i] = y[i] + ACTION_DY[a]
         step_len[i] = SQRT2 if a % 2 == 1 else 1.0
@@ -233,7 +241,7 @@ def joint_step(world, rules, x, y, parked, d2_old, g_old, actions, order,
         else:
             gs = g if rules.gradient_new else g_old[i]
             b = 1.5 if gs < 0 else 1.0
-            r = -(b * rules.k * world.closeness[d2_new[i]] + rules.c)
+            r = -(b * rules.k * world.closeness[index(d2_new[i])] + rules.c)
             if rules.step_cost_per_cm:
                 r *= step_len[i]
             reward[i] = r

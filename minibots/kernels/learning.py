@@ -18,10 +18,11 @@ import numpy as np
 from numba import njit, prange
 
 from .grid import (DOUBLE, N_ACTIONS, SINGLE, SQRT2, STEP_LIMIT, draw_starts,
-                   encode_state, epsilon_at, joint_step, pair_distances, shuffle_order)
+                   encode_state, epsilon_at, index, joint_step, pair_distances,
+                   shuffle_order)
 from .options import INLINE_JIT, JIT, PARALLEL_JIT, SERIAL_JIT
 from .intrinsics import lowest_bit, popcount, prefetch, stack_copy, tied_actions
-from .rng import below, coin, store_words, uniform
+from .rng import below, bit, store_words, uniform
 
 # Columns of the per-run test statistics written by evaluate_runs.
 STAT_COLUMNS = ("episodes", "success", "no_failure", "truncated", "off_board", "zone",
@@ -98,7 +99,9 @@ def update(q, rules, i, s, a, r, s2, terminal, discount, rng):
     """One single / double / paper-literal double Q update of robot i's tables."""
     t = 0
     if rules.algorithm != SINGLE:
-        t = 0 if coin(rng) else 1   # which of A (0) and B (1) learns
+        t = 1 - bit(rng)   # which of A (0, on a 1 bit) and B (1) learns
+    s, a, s2 = index(s), index(a), index(s2)
+    old = q[i, s, t, a]   # read first: its address then needs no branch on t
     target = r
     if not terminal:
         if rules.algorithm == SINGLE:
@@ -107,7 +110,7 @@ def update(q, rules, i, s, a, r, s2, terminal, discount, rng):
             target += discount * q[i, s2, 1 - t, _argmax(q, i, s2, t, rng)]
         else:
             target += discount * _max(q, i, s2, 1 - t)
-    q[i, s, t, a] += rules.eta * (target - q[i, s, t, a])
+    q[i, s, t, a] = old + rules.eta * (target - old)
 
 
 @njit(**INLINE_JIT)

@@ -63,9 +63,9 @@ def below(s, n):
 
 
 @njit(**INLINE_JIT)
-def coin(s):
-    """A fair bit: True with probability 1/2 (the top bit)."""
-    return (next_u64(s) >> np.uint64(63)) == np.uint64(1)
+def bit(s):
+    """A fair bit, 0 or 1 as an int64 (the top bit): usable as an index without a branch."""
+    return np.int64(next_u64(s) >> np.uint64(63))
 
 
 def _ziggurat_tables(layers: int = 128, r: float = 3.442619855899, v: float = 9.91256303526217e-3):
