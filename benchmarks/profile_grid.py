@@ -3,9 +3,10 @@
 Runs ``learning.train_run`` (scenario f, double Q, 1 run, one thread) under valgrind's
 callgrind, then maps the per-instruction counts onto a disassembly of the jitted function
 (numba's code has no symbols, so the script dumps the machine code and its address from
-inside the profiled process). Prints the instructions per robot-step in the kernel, a few
-overhead classes (negative-index wraparound fixes, multiplies by runtime strides, stack
-traffic from spilled registers) and the costliest straight-line blocks.
+inside the profiled process). Prints the instructions and branch mispredictions per robot-step in
+the kernel, a few overhead classes (negative-index wraparound fixes, multiplies by runtime
+strides, stack traffic from spilled registers), the costliest straight-line blocks and the
+most mispredicted branches.
 
 usage (repository root, after make install; needs valgrind and objdump):
     .venv/bin/python benchmarks/profile_grid.py [--episodes 20000] [--every 2] [--top 20]
@@ -48,9 +49,11 @@ def run_kernel(out: Path, episodes: int, every: int) -> None:
     (out / "kernel.txt").write_text(f"{address:#x} {counters[0]}\n")
 
 
-def self_costs(callgrind_out: Path, lo: int, hi: int) -> Counter:
-    """Instructions executed at each address in [lo, hi) (callgrind, --dump-instr=yes)."""
+def self_costs(callgrind_out: Path, lo: int, hi: int) -> tuple[Counter, Counter]:
+    """Instructions executed, and conditional branches mispredicted, at each address in
+    [lo, hi) (callgrind with --dump-instr=yes --branch-sim=yes: events Ir Bc Bcm Bi Bim)."""
     costs: Counter = Counter()
+    mispredicts: Counter = Counter()
     position = 0
     skip = False
     with open(callgrind_out) as f:
@@ -71,7 +74,9 @@ def self_costs(callgrind_out: Path, lo: int, hi: int) -> Counter:
                 continue
             if lo <= position < hi and len(fields) > 2:
                 costs[position] += int(fields[2])
-    return costs
+                if len(fields) > 4:
+                    mispredicts[position] += int(fields[4])
+    return costs, mispredicts
 
 
 CLASSES = {
@@ -87,7 +92,7 @@ CLASSES = {
 
 def report(out: Path, top: int) -> None:
     address, robot_steps = (int(v, 0) for v in (out / "kernel.txt").read_text().split())
-    costs = self_costs(out / "callgrind.out", address, address + CODE_BYTES)
+    costs, mispredicts = self_costs(out / "callgrind.out", address, address + CODE_BYTES)
     listing = subprocess.run(
         ["objdump", "-D", "-b", "binary", "-m", "i386:x86-64", f"--adjust-vma={address:#x}",
          str(out / "code.bin")], check=True, capture_output=True, text=True).stdout
@@ -98,7 +103,10 @@ def report(out: Path, top: int) -> None:
             a = int(m.group(1), 16)
             rows.append((a, costs.get(a, 0) / robot_steps, m.group(2), m.group(3)))
     total = sum(r[1] for r in rows)
-    print(f"{robot_steps:,} robot-steps; {total:.0f} instructions per robot-step in train_run")
+    missed = sum(mispredicts.values()) / robot_steps
+    print(f"{robot_steps:,} robot-steps; per robot-step in train_run: {total:.0f} "
+          f"instructions, {missed:.2f} mispredicted conditional branches (callgrind's "
+          f"simple predictor; a real one misses fewer loop exits)")
     for name, test in CLASSES.items():
         print(f"  {name:40s} {sum(c for _, c, op, args in rows if test(op, args)):6.1f}")
     with open(out / "annotated.txt", "w") as f:
@@ -115,6 +123,11 @@ def report(out: Path, top: int) -> None:
           f"per robot-step; the listing is in annotated.txt):")
     for a, c, n in sorted(blocks, key=lambda b: -b[1] * b[2])[:top]:
         print(f"  {a:#x} {n:4d} x {c:6.3f} = {n * c:6.1f}")
+    print(f"the {top} most mispredicted branches (mispredictions and executions per "
+          f"robot-step):")
+    text = {a: f"{op} {args}" for a, _, op, args in rows}
+    for a, k in mispredicts.most_common(top):
+        print(f"  {a:#x} {k / robot_steps:6.3f} of {costs[a] / robot_steps:6.3f}  {text.get(a)}")
 
 
 def main() -> None:
@@ -139,7 +152,7 @@ def main() -> None:
     inside = [sys.executable, __file__, "--inside", "--out", str(out)]
     subprocess.run(inside + ["--episodes", "0"], check=True, env=env)   # compile natively
     subprocess.run(["valgrind", "--tool=callgrind", "--smc-check=all-non-file",
-                    "--cache-sim=no", "--dump-instr=yes",
+                    "--cache-sim=no", "--branch-sim=yes", "--dump-instr=yes",
                     f"--callgrind-out-file={out / 'callgrind.out'}", *inside,
                     "--episodes", str(args.episodes), "--every", str(args.every)],
                    check=True, env=env, stderr=subprocess.DEVNULL)
