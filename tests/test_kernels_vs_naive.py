@@ -96,7 +96,7 @@ def test_xoshiro_matches_kernel_rng():
             n = 1 + k % 9 if k % 8 else 4_000_000_000
             assert krng.below(state, n) == twin.below(n)
         else:
-            assert bool(krng.bit(state)) == twin.coin()
+            assert krng.bit(state) == (1 if twin.coin() else 0)
     assert np.array_equal(state, twin.state())
 
 
