@@ -27,6 +27,16 @@ from pathlib import Path
 CODE_BYTES = 1 << 15
 
 
+def _readable(address: int) -> int:
+    """How many of the CODE_BYTES from address lie in its memory mapping (/proc/self/maps),
+    so the dump never reads past the JIT's pages."""
+    for line in open("/proc/self/maps"):
+        lo, hi = (int(v, 16) for v in line.split()[0].split("-"))
+        if lo <= address < hi:
+            return min(CODE_BYTES, hi - address)
+    raise SystemExit(f"{address:#x} is in no mapping of this process")
+
+
 def run_kernel(out: Path, episodes: int, every: int) -> None:
     """Inside the (profiled) process: dump train_run's code and address, then train."""
     import numpy as np
@@ -44,7 +54,7 @@ def run_kernel(out: Path, episodes: int, every: int) -> None:
     learning.train_run(state.q[0], state.rng[0], world, rules, scratch, 0, 0, counters)
     overload = next(iter(learning.train_run.overloads.values()))
     address = overload.library.get_pointer_to_function(overload.fndesc.llvm_func_name)
-    (out / "code.bin").write_bytes(ctypes.string_at(address, CODE_BYTES))
+    (out / "code.bin").write_bytes(ctypes.string_at(address, _readable(address)))
     learning.train_run(state.q[0], state.rng[0], world, rules, scratch, 0, episodes, counters)
     (out / "kernel.txt").write_text(f"{address:#x} {counters[0]}\n")
 
@@ -92,7 +102,8 @@ CLASSES = {
 
 def report(out: Path, top: int) -> None:
     address, robot_steps = (int(v, 0) for v in (out / "kernel.txt").read_text().split())
-    costs, mispredicts = self_costs(out / "callgrind.out", address, address + CODE_BYTES)
+    size = (out / "code.bin").stat().st_size
+    costs, mispredicts = self_costs(out / "callgrind.out", address, address + size)
     listing = subprocess.run(
         ["objdump", "-D", "-b", "binary", "-m", "i386:x86-64", f"--adjust-vma={address:#x}",
          str(out / "code.bin")], check=True, capture_output=True, text=True).stdout
