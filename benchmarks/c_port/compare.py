@@ -18,17 +18,21 @@ from minibots.train import start_state, train
 from minibots.world import build_rules, build_world_for
 
 
-def write_dump(cfg, path: Path) -> None:
-    """World, Rules and run 0's generator state as text lines `NAME COUNT v1 v2 ...`
+def write_items(items: dict, path: Path) -> None:
+    """The dump the C ports read (common.h): one text line `NAME COUNT v1 v2 ...` per item
     (floats in C99 hex, exact)."""
-    state = start_state(cfg)
-    items = {**build_world_for(cfg)._asdict(), **build_rules(cfg)._asdict(),
-             "q_shape": state.q[0].shape, "rng": state.rng[0]}
     with open(path, "w") as f:
         for name, value in items.items():
             values = np.asarray(value).ravel().tolist()
             text = [v.hex() if isinstance(v, float) else str(int(v)) for v in values]
             f.write(f"{name} {len(values)} {' '.join(text)}\n")
+
+
+def write_dump(cfg, path: Path) -> None:
+    """World, Rules and run 0's generator state, for grid.c."""
+    state = start_state(cfg)
+    write_items({**build_world_for(cfg)._asdict(), **build_rules(cfg)._asdict(),
+                 "q_shape": state.q[0].shape, "rng": state.rng[0]}, path)
 
 
 def main() -> None:

@@ -17,6 +17,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from compare import write_items   # this folder: the dump format of the C ports
 from minibots.physics import layout as L
 from minibots.physics.bench import _heading_batch
 from minibots.physics.params import Robot
@@ -64,18 +65,12 @@ def time_numba(batch, steps: int, robots: int):
 
 
 def write_dump(batch, cols, path: Path) -> None:
-    """Params and the columns `cols` of the batch (robot-major) as text lines
-    `NAME COUNT v1 v2 ...` (floats in C99 hex, exact)."""
-    items = {"S_COUNT": L.S_COUNT, "I_COUNT": L.I_COUNT, "C_COUNT": L.C_COUNT,
-             "D_COUNT": L.D_COUNT, "P_COUNT": L.P_COUNT, "robots": len(cols),
-             "p": batch.params, "state": batch.state[:, cols].T,
-             "istate": batch.istate[:, cols].T, "rng": batch.rng[cols],
-             "command": batch.command[:, cols].T}
-    with open(path, "w") as f:
-        for name, value in items.items():
-            values = np.asarray(value).ravel().tolist()
-            text = [v.hex() if isinstance(v, float) else str(int(v)) for v in values]
-            f.write(f"{name} {len(values)} {' '.join(text)}\n")
+    """Params and the columns `cols` of the batch (robot-major), for physics.c."""
+    write_items({"S_COUNT": L.S_COUNT, "I_COUNT": L.I_COUNT, "C_COUNT": L.C_COUNT,
+                 "D_COUNT": L.D_COUNT, "P_COUNT": L.P_COUNT, "robots": len(cols),
+                 "p": batch.params, "state": batch.state[:, cols].T,
+                 "istate": batch.istate[:, cols].T, "rng": batch.rng[cols],
+                 "command": batch.command[:, cols].T}, path)
 
 
 def run_c(binary: str, batch, cols, steps: int):

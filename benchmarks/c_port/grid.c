@@ -17,6 +17,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include "common.h"
 
 #define NR 4            /* robots (scenario f), a compile-time constant */
 #define PREFETCH(p) __builtin_prefetch((p), 0, 3)
@@ -45,62 +46,11 @@ static double K, C, L, GAMMA, ETA, EPS_START, EPS_DECAY;
 static int MAX_STEPS, CD2, EPS_EVERY, EXPLORE_END;
 static double SQRT2;
 
-/* ---- dump reader ---- */
-typedef struct { char name[64]; long n; char **v; } item_t;
-static item_t items[64];
-static int n_items;
-
-static void read_dump(const char *path) {
-    FILE *f = fopen(path, "r");
-    if (!f) { perror(path); exit(1); }
-    char name[64];
-    long n;
-    while (fscanf(f, "%63s %ld", name, &n) == 2) {
-        item_t *it = &items[n_items++];
-        strcpy(it->name, name);
-        it->n = n;
-        it->v = malloc(sizeof(char *) * n);
-        char buf[128];
-        for (long k = 0; k < n; k++) {
-            if (fscanf(f, "%127s", buf) != 1) { fprintf(stderr, "bad dump\n"); exit(1); }
-            it->v[k] = strdup(buf);
-        }
-    }
-    fclose(f);
-}
-static item_t *get(const char *name, long n) {
-    for (int k = 0; k < n_items; k++)
-        if (!strcmp(items[k].name, name)) {
-            if (n >= 0 && items[k].n != n) {
-                fprintf(stderr, "%s: %ld values, expected %ld\n", name, items[k].n, n);
-                exit(1);
-            }
-            return &items[k];
-        }
-    fprintf(stderr, "missing %s\n", name);
-    exit(1);
-}
-static long geti(const char *name) { return strtol(get(name, 1)->v[0], NULL, 10); }
-static double getd(const char *name) { return strtod(get(name, 1)->v[0], NULL); }
 static void require(const char *name, long want) {
     if (geti(name) != want) { fprintf(stderr, "%s != %ld: not the hard-coded case\n", name, want); exit(1); }
 }
 
-/* ---- xoshiro256** ---- */
-typedef struct { uint64_t s0, s1, s2, s3; } rng_t;
-static inline uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-static inline uint64_t next_u64(rng_t *r) {
-    uint64_t result = rotl(r->s1 * 5, 7) * 9;
-    uint64_t t = r->s1 << 17;
-    r->s2 ^= r->s0;
-    r->s3 ^= r->s1;
-    r->s1 ^= r->s2;
-    r->s0 ^= r->s3;
-    r->s2 ^= t;
-    r->s3 = rotl(r->s3, 45);
-    return result;
-}
-static inline double uniform(rng_t *r) { return (double)(next_u64(r) >> 11) * 0x1p-53; }
+/* ---- draws (next_u64 and uniform in common.h) ---- */
 static inline int below(rng_t *r, uint64_t n) { return (int)(((next_u64(r) >> 32) * n) >> 32); }
 static inline int coin(rng_t *r) { return (next_u64(r) >> 63) == 1; }
 

@@ -2,7 +2,7 @@
  * integration loop of one robot, physics.md sections 2.2-2.8, 4), with the inlined
  * helpers it calls (wrap_angle, pi_tick, motor_step, cos_sinc/cos_sin/rotate/
  * advance_angle, lock_sign_of, stick_impulses, clip_disk, warm_start, contact,
- * jacobi_check, leg_split) and the xoshiro256** uniform of minibots/kernels/rng.py.
+ * jacobi_check, leg_split); the xoshiro256** uniform of minibots/kernels/rng.py is in common.h.
  * Every arithmetic operation is written in the same order as the numba code, so the
  * results are bit-identical to numba's (compare_physics.py checks this).
  *
@@ -31,6 +31,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include "common.h"
 
 /* ---- buffer indices (minibots/physics/layout.py) ---- */
 enum {
@@ -71,71 +72,6 @@ enum {
 #define TINY_ANGLE2 (1e-3 * 1e-3)
 #define SMALL_ANGLE2 (0.05 * 0.05)
 #define LARGE_ANGLE2 (0.2 * 0.2)
-
-/* ---- dump reader (as grid.c) ---- */
-typedef struct { char name[64]; long n; char **v; } item_t;
-static item_t items[64];
-static int n_items;
-
-static void read_dump(const char *path) {
-    FILE *f = fopen(path, "r");
-    if (!f) { perror(path); exit(1); }
-    char name[64];
-    long n;
-    while (n_items < 64 && fscanf(f, "%63s %ld", name, &n) == 2) {
-        item_t *it = &items[n_items++];
-        strcpy(it->name, name);
-        it->n = n;
-        it->v = malloc(sizeof(char *) * (n > 0 ? n : 1));
-        char buf[128];
-        for (long k = 0; k < n; k++) {
-            if (fscanf(f, "%127s", buf) != 1) { fprintf(stderr, "bad dump\n"); exit(1); }
-            it->v[k] = strdup(buf);
-        }
-    }
-    fclose(f);
-}
-static item_t *get(const char *name, long n) {
-    for (int k = 0; k < n_items; k++)
-        if (!strcmp(items[k].name, name)) {
-            if (n >= 0 && items[k].n != n) {
-                fprintf(stderr, "%s: %ld values, expected %ld\n", name, items[k].n, n);
-                exit(1);
-            }
-            return &items[k];
-        }
-    fprintf(stderr, "missing %s\n", name);
-    exit(1);
-}
-static long geti(const char *name) { return strtol(get(name, 1)->v[0], NULL, 10); }
-static void getd_array(const char *name, long n, double *out) {
-    item_t *it = get(name, n);
-    for (long k = 0; k < n; k++) out[k] = strtod(it->v[k], NULL);
-}
-static void geti_array(const char *name, long n, int64_t *out) {
-    item_t *it = get(name, n);
-    for (long k = 0; k < n; k++) out[k] = strtoll(it->v[k], NULL, 10);
-}
-static void getu_array(const char *name, long n, uint64_t *out) {
-    item_t *it = get(name, n);
-    for (long k = 0; k < n; k++) out[k] = strtoull(it->v[k], NULL, 10);
-}
-
-/* ---- xoshiro256** (minibots/kernels/rng.py) ---- */
-typedef struct { uint64_t s0, s1, s2, s3; } rng_t;
-static inline uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-static inline uint64_t next_u64(rng_t *r) {
-    uint64_t result = rotl(r->s1 * 5, 7) * 9;
-    uint64_t t = r->s1 << 17;
-    r->s2 ^= r->s0;
-    r->s3 ^= r->s1;
-    r->s1 ^= r->s2;
-    r->s0 ^= r->s3;
-    r->s2 ^= t;
-    r->s3 = rotl(r->s3, 45);
-    return result;
-}
-static inline double uniform(rng_t *r) { return (double)(next_u64(r) >> 11) * 0x1p-53; }
 
 /* ---- helpers of dynamics.py ---- */
 static inline double max3(double a, double b, double c) {
