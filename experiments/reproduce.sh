@@ -26,7 +26,7 @@ for s in a b c d e f; do
 done
 "$MB" evaluate "${t2[@]}" --out "$OUT/table2.csv" --markdown "$OUT/table2_strict.md" \
   --record 10 > /dev/null
-"$MB" evaluate "${t2[@]}" --out "$OUT/table2.csv" --markdown "$OUT/table2_paper.md" \
+"$MB" evaluate "${t2[@]}" --out "$OUT/table2.csv" --markdown "$OUT/table2_paper_metrics.md" \
   --metrics paper --record 10 > /dev/null
 # The README's picture: a successful recorded test episode (else the first) of scenario f.
 "$MB" plot animate "$(cell table2 algorithm=double,scenario=f)" --episode first-success \
