@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import atomic_dir, atomic_file, check_writable
+from .atomic import atomic_dir, atomic_file, check_not_working_dir, check_writable
 from .errors import MinibotsError
 from .evaluate import ALGORITHM_LABELS, CAUSE_LABELS, recording_file
 from .plots import DPI, _draw_board, load_recording, robot_colour
@@ -487,6 +487,7 @@ def check_outputs(out: Path | None, frames_dir: Path | None, fps: float) -> None
             if other:
                 raise MinibotsError(f"--frames {frames_dir} holds other files than frame "
                                     f"PNGs ({other[0]}, ...); give a new or empty directory")
+        check_not_working_dir(frames_dir)
         check_writable(frames_dir)
 
 

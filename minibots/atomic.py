@@ -43,6 +43,15 @@ def check_writable(path: Path) -> None:
         raise MinibotsError(f"cannot write {path}: {ancestor} is not writable")
 
 
+def check_not_working_dir(path: Path) -> None:
+    """Refuse to replace the working directory or one of its parents: it cannot be renamed
+    away from under the running process."""
+    target, cwd = Path(path).resolve(), Path.cwd().resolve()
+    if target == cwd or target in cwd.parents:
+        raise MinibotsError(f"{path} is the current directory or one of its parents: it "
+                            f"cannot be replaced; pass another directory")
+
+
 def _mode(base: int) -> int:
     """``base`` permissions minus the process umask."""
     mask = os.umask(0)

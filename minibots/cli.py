@@ -40,7 +40,8 @@ def train(
                                           help="YAML config file (see configs/)."),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="Run directory to create."),
     set_: Optional[list[str]] = typer.Option(None, "--set", help=SET_HELP),
-    overwrite: bool = typer.Option(False, "--overwrite", help="Replace --out if it exists."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace --out if it exists "
+                                   "and minibots wrote it (or it is empty)."),
     resume: Optional[Path] = typer.Option(None, "--resume", help="Continue the interrupted "
                                           "or killed training in this run directory from its "
                                           "last checkpoint (same results as never stopping)."),
@@ -461,7 +462,8 @@ def simulate(
                                            "time (s) to the end."),
     phase_deg: float = typer.Option(0.0, help="Initial phase offset theta_E(0) in degrees "
                                               "(free phase only)."),
-    overwrite: bool = typer.Option(False, "--overwrite", help="Replace --out if it exists."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace --out if it exists "
+                                   "and minibots wrote it (or it is empty)."),
     threads: int = typer.Option(0, help="Numba threads (0 = all cores)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:

@@ -28,9 +28,11 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__, seeding
-from .atomic import atomic_dir, atomic_file, check_writable, remove_partials, write_file
+from .atomic import (atomic_dir, atomic_file, check_not_working_dir, check_writable,
+                     remove_partials, write_file)
 from .config import Config, dump_yaml, load_config
 from .errors import MinibotsError
+from .sweep import SWEEP_FILE
 from .train import TrainResult
 
 FORMAT_VERSION = 1
@@ -41,13 +43,33 @@ RATE_KEYS = ("success_rate", "no_failure_rate", "truncation_rate", "path_length_
 CHECKPOINT = "checkpoint.npz"
 
 
+def is_minibots_dir(path: Path) -> bool:
+    """Whether minibots wrote DIR: a run or simulation directory (summary.json with a
+    format_version) or a sweep directory (sweep.yaml); the only kind --overwrite replaces."""
+    path = Path(path)
+    if (path / SWEEP_FILE).is_file():
+        return True
+    try:
+        doc = json.loads((path / "summary.json").read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(doc, dict) and "format_version" in doc
+
+
 def check_destination(out: Path, overwrite: bool) -> None:
-    """Refuse an existing output directory unless overwrite, or a place that cannot be
-    written; missing parent directories are fine (write_run creates them)."""
-    if out.exists() and not overwrite:
-        raise MinibotsError(f"output directory {out} exists; pass --overwrite to replace it")
+    """Refuse an existing output directory unless overwrite and it is empty or minibots
+    wrote it; refuse a file, the working directory and a place that cannot be written.
+    Missing parent directories are fine (writing creates them)."""
+    out = Path(out)
     if out.exists() and not out.is_dir():
         raise MinibotsError(f"output path {out} exists and is not a directory")
+    check_not_working_dir(out)
+    if out.exists() and not overwrite:
+        raise MinibotsError(f"output directory {out} exists; pass --overwrite to replace it")
+    if out.exists() and any(out.iterdir()) and not is_minibots_dir(out):
+        raise MinibotsError(f"--overwrite {out}: not a directory minibots wrote (no "
+                            f"summary.json with a format_version, no {SWEEP_FILE}); "
+                            f"refusing to delete it")
     check_writable(out)
 
 

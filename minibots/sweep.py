@@ -32,6 +32,7 @@ from .config import Config, ConfigError, dump_yaml, from_dict, read_yaml, set_ke
 from .errors import MinibotsError
 
 SWEEP_KEYS = ("base", "set", "grid", "cells", "profiles")
+SWEEP_FILE = "sweep.yaml"   # written first into DIR: marks a sweep directory
 INTERRUPTED = "interrupted"
 PROFILE_KEYS = ("set", "when")
 
@@ -243,6 +244,9 @@ def check_resume(out: Path, sweep: Sweep) -> None:
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise MinibotsError(f"--out {out} exists and is not a directory")
+    if out.exists() and any(out.iterdir()) and not (out / SWEEP_FILE).is_file():
+        raise MinibotsError(f"--out {out} holds files but is not a sweep directory (no "
+                            f"{SWEEP_FILE}): pass a new or empty directory")
     for cell in sweep.cells:
         saved = cell_dir(out, cell) / "run" / "config.yaml"
         if cell.config is not None and saved.is_file() and saved.read_text() != dump_yaml(
@@ -388,8 +392,8 @@ def run_sweep(sweep: Sweep, out: Path, workers: int = 1, scheduler: str | None =
     check_resume(out, sweep)
     for where in (out, out / "cells", *(cell_dir(out, c) for c in sweep.cells)):
         remove_partials(where)   # temporaries of a sweep killed mid-write
-    write_file(out / "sweep.yaml", f"# profile: {sweep.profile}\n# --set: {sweep.overrides}\n"
-                                   f"{sweep.text}")
+    write_file(out / SWEEP_FILE, f"# profile: {sweep.profile}\n# --set: {sweep.overrides}\n"
+                                 f"{sweep.text}")
     report = SweepReport()
     todo: list[Task] = []
     total = sum(c.config.train.runs for c in sweep.cells if c.config is not None)

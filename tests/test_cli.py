@@ -227,9 +227,16 @@ def test_existing_out_needs_overwrite(tmp_path, empty_config):
                        "train.runs")
     assert listing(out) == {"marker.txt"}
 
-    proc = run_cli(*base, "--overwrite", *tiny)
-    assert proc.returncode == 0, proc.stderr
-    assert listing(out) == {"config.yaml", "tables.npz", "curve.csv", "summary.json"}
+    # --overwrite replaces only what minibots wrote: not this directory.
+    assert_clean_error(run_cli(*base, "--overwrite", *tiny), str(out),
+                       "not a directory minibots wrote")
+    assert listing(out) == {"marker.txt"}
+
+    (out / "marker.txt").unlink()
+    for _ in range(2):   # an empty directory, then the run directory written into it
+        proc = run_cli(*base, "--overwrite", *tiny)
+        assert proc.returncode == 0, proc.stderr
+        assert listing(out) == {"config.yaml", "tables.npz", "curve.csv", "summary.json"}
     assert listing(tmp_path) == {"out", "empty.yaml"}, "temporary directory left behind"
 
 

@@ -143,9 +143,14 @@ def test_existing_out_needs_overwrite(tmp_path):
     code, _, stderr = invoke("--config", PHYSICS, "--out", out, "--seconds", "0.6", "-q")
     assert code == 2 and "--overwrite" in stderr and (out / "keep").exists()
     code, _, stderr = invoke("--config", PHYSICS, "--out", out, "--seconds", "0.6",
-                             "--overwrite", "-q", "--no-noise", "--sample-hz", "50")
-    assert code == 0, stderr
-    assert not (out / "keep").exists() and (out / "summary.json").exists()
+                             "--overwrite", "-q")
+    assert code == 2 and "not a directory minibots wrote" in stderr and (out / "keep").exists()
+    (out / "keep").unlink()
+    for _ in range(2):   # an empty directory, then the simulation directory written into it
+        code, _, stderr = invoke("--config", PHYSICS, "--out", out, "--seconds", "0.6",
+                                 "--overwrite", "-q", "--no-noise", "--sample-hz", "50")
+        assert code == 0, stderr
+        assert (out / "summary.json").exists() and (out / "trajectory.csv").exists()
 
 
 def test_missing_config_file(tmp_path):

@@ -1,0 +1,122 @@
+"""What the command line may touch: --overwrite replaces only what minibots wrote, a bad
+option or cell creates nothing, outputs and recordings are not replaced silently, and
+progress is readable in logs (issue 18)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from conftest import CONFIGS, sets, write_yaml
+from minibots import rundir
+from minibots.cli import app
+
+BUDGET = sets(["scenario=a", "train.runs=1", "train.episodes=50", "eval.episodes=5",
+               "eval.curve_points=0"])
+
+
+def invoke(*args):
+    return CliRunner().invoke(app, [str(a) for a in args])
+
+
+def snapshot(root: Path) -> dict[str, bytes | None]:
+    """Every path below root with its bytes (None for a directory)."""
+    return {str(p.relative_to(root)): None if p.is_dir() else p.read_bytes()
+            for p in sorted(root.rglob("*"))}
+
+
+def assert_refused(result, *fragments: str) -> str:
+    """Exit code 2, no traceback, exactly one stderr line 'error: ...' naming fragments."""
+    assert isinstance(result.exception, SystemExit), result.exception
+    assert result.exit_code == 2, (result.exit_code, result.output)
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: "), result.stderr
+    for fragment in fragments:
+        assert fragment in lines[0], f"{fragment!r} missing from {lines[0]!r}"
+    assert "Traceback" not in result.output
+    return lines[0]
+
+
+def fake_run_dir(path: Path) -> Path:
+    """A directory carrying a run directory's marker (summary.json with format_version)."""
+    path.mkdir(parents=True)
+    (path / "config.yaml").write_text("")
+    (path / "summary.json").write_text(json.dumps({"format_version": 1,
+                                                   "status": "complete"}))
+    return path
+
+
+@pytest.fixture
+def empty_cfg(tmp_path) -> Path:
+    path = tmp_path / "cfg.yaml"
+    path.write_text("")
+    return path
+
+
+# ------------------------------------------------------------------ 1: --overwrite
+
+def test_minibots_directories_are_recognised(tmp_path):
+    assert rundir.is_minibots_dir(fake_run_dir(tmp_path / "run"))
+    (tmp_path / "sweep").mkdir()
+    (tmp_path / "sweep" / "sweep.yaml").write_text("base: x.yaml\n")
+    assert rundir.is_minibots_dir(tmp_path / "sweep")
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "summary.json").write_text(json.dumps({"status": "complete"}))
+    assert not rundir.is_minibots_dir(other)
+    (other / "summary.json").write_text("[1, 2]")
+    assert not rundir.is_minibots_dir(other)
+    assert not rundir.is_minibots_dir(tmp_path / "missing")
+
+
+@pytest.mark.parametrize("command", ["train", "simulate"])
+def test_overwrite_refuses_a_directory_minibots_did_not_write(tmp_path, empty_cfg, command):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "thesis.tex").write_text("years of work")
+    (out / "data").mkdir()
+    (out / "data" / "summary.json").write_text("{}")
+    before = snapshot(tmp_path)
+    args = (["train", "-c", empty_cfg, *BUDGET] if command == "train" else
+            ["simulate", "-c", CONFIGS / "physics.yaml", "--seconds", "0.1"])
+    assert_refused(invoke(*args, "-o", out, "--overwrite", "-q"), str(out),
+                   "not a directory minibots wrote")
+    assert snapshot(tmp_path) == before
+
+
+def test_overwrite_replaces_an_empty_directory_and_a_run_directory(tmp_path, empty_cfg):
+    out = tmp_path / "run"
+    out.mkdir()
+    for _ in range(2):   # empty, then the run directory the first training wrote
+        result = invoke("train", "-c", empty_cfg, "-o", out, "--overwrite", "-q", *BUDGET)
+        assert result.exit_code == 0, result.output
+        assert json.loads((out / "summary.json").read_text())["status"] == "complete"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cfg.yaml", "run"]
+
+
+def test_sweep_refuses_a_directory_that_is_not_a_sweep(tmp_path):
+    sweep = write_yaml(tmp_path / "s.yaml", {"base": str(CONFIGS / "scenario_a.yaml"),
+                                              "grid": {"reward.k": [1]}})
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("keep")
+    before = snapshot(tmp_path)
+    assert_refused(invoke("sweep", "-c", sweep, "-o", out, "-q"), str(out),
+                   "not a sweep directory")
+    assert snapshot(tmp_path) == before
+
+
+# ------------------------------------------------------------------ 3: --out .
+
+@pytest.mark.parametrize("out", [".", ".."])
+def test_out_cannot_be_the_working_directory_or_its_parent(tmp_path, empty_cfg,
+                                                          monkeypatch, out):
+    inner = fake_run_dir(fake_run_dir(tmp_path / "outer") / "inner")
+    monkeypatch.chdir(inner)
+    before = snapshot(tmp_path)
+    assert_refused(invoke("train", "-c", empty_cfg, "-o", out, "--overwrite", "-q", *BUDGET),
+                   "current directory or one of its parents")
+    assert snapshot(tmp_path) == before
