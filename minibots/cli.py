@@ -61,6 +61,7 @@ def train(
     from .train import train as run_training
 
     try:
+        _set_threads(threads)
         if resume is not None:
             if config is not None or out is not None or set_ or overwrite:
                 raise MinibotsError("--resume DIR takes the config and output from DIR: "
@@ -73,7 +74,6 @@ def train(
                 raise MinibotsError("pass --config FILE and --out DIR (or --resume DIR)")
             state = start_state(load_config(config, set_ or []))
             rundir.start_run(out, state, overwrite)
-        _set_threads(threads)
         cfg = state.config
         with _Bar("training", quiet) as bar:
             result = run_training(cfg, progress=None if bar is None else _training_note(bar),

@@ -109,6 +109,44 @@ def test_sweep_refuses_a_directory_that_is_not_a_sweep(tmp_path):
     assert snapshot(tmp_path) == before
 
 
+# ------------------------------------------------------------------ 2: bad options
+
+def interrupted_run(path: Path) -> Path:
+    """A run directory that looks resumable, with a killed writer's temporary in it."""
+    fake_run_dir(path)
+    (path / "summary.json").write_text(json.dumps({"format_version": 1,
+                                                   "status": "interrupted"}))
+    (path / "checkpoint.npz").write_bytes(b"not read before the options are checked")
+    (path / ".checkpoint.npz.x1.partial").write_bytes(b"half")
+    return path
+
+
+BAD_OPTIONS = {
+    "train-threads-negative": (["train", "-c", "{cfg}", "-o", "{tmp}/q3", "--threads", "-1",
+                                *BUDGET], "--threads = -1"),
+    "train-threads-too-many": (["train", "-c", "{cfg}", "-o", "{tmp}/q3", "--threads", "99",
+                                *BUDGET], "--threads = 99"),
+    "resume-threads": (["train", "--resume", "{tmp}/old", "--threads", "-1"], "--threads"),
+    "evaluate-threads": (["evaluate", "--run", "{tmp}/old", "--out", "{tmp}/t.csv",
+                          "--threads", "-1"], "--threads"),
+    "simulate-threads": (["simulate", "-c", str(CONFIGS / "physics.yaml"), "-o", "{tmp}/sim",
+                          "--threads", "-1"], "--threads"),
+    "calibrate-threads": (["calibrate", "-c", str(CONFIGS / "physics.yaml"), "-o",
+                           "{tmp}/cal.yaml", "--threads", "-1"], "--threads"),
+    "sweep-workers": (["sweep", "-c", "{cfg}", "-o", "{tmp}/sw", "--workers", "-1"],
+                      "--workers"),
+}
+
+
+@pytest.mark.parametrize("args, fragment", BAD_OPTIONS.values(), ids=BAD_OPTIONS)
+def test_a_bad_option_creates_nothing(tmp_path, empty_cfg, args, fragment):
+    interrupted_run(tmp_path / "old")
+    before = snapshot(tmp_path)
+    args = [a.format(cfg=empty_cfg, tmp=tmp_path) for a in args]
+    assert_refused(invoke(*args, "-q"), fragment)
+    assert snapshot(tmp_path) == before
+
+
 # ------------------------------------------------------------------ 3: --out .
 
 @pytest.mark.parametrize("out", [".", ".."])
