@@ -300,8 +300,7 @@ def sweep(
     typer.echo(f"{len(report.done)} cells computed, {len(report.skipped)} already complete, "
                f"{len(report.failed)} failed; wrote {out / 'sweep.csv'}")
     for cell, error in report.failed.items():
-        typer.echo(f"failed: {error if error.startswith('cell ') else f'cell {cell}: {error}'}",
-                   err=True)
+        typer.echo(f"failed: cell {cell}: {error}", err=True)
     if report.failed:
         raise typer.Exit(1)
 

@@ -39,13 +39,11 @@ PROFILE_KEYS = ("set", "when")
 
 @dataclass
 class Cell:
-    """One grid point: its id, the dotted keys it sets, and its resolved config (or why
-    it has none)."""
+    """One grid point: its id, the dotted keys it sets, and its resolved config."""
 
     id: str
     keys: dict[str, Any]
-    config: Config | None = None
-    error: str | None = None
+    config: Config
 
 
 @dataclass
@@ -147,7 +145,8 @@ def _matches(config_data: dict, match: dict) -> bool:
 
 def load_sweep(path: str | Path, profile: str | None = None,
                overrides: list[str] | None = None) -> Sweep:
-    """Parse and validate a sweep file; every cell gets its resolved config or an error.
+    """Parse and validate a sweep file and resolve every cell's config, checked (a bad
+    cell fails the whole sweep before anything runs).
 
     Precedence: base, the file's ``set``, the profile, ``overrides`` (``--set``), the
     cell's own keys, and last the profile's ``when`` rules for matching cells (which the
@@ -177,10 +176,10 @@ def load_sweep(path: str | Path, profile: str | None = None,
                   overrides=list(overrides or []))
     ids = set()
     for point in points:
-        cell = Cell(id=cell_id(point), keys=point)
-        if cell.id in ids:
+        id_ = cell_id(point)
+        if id_ in ids:
             raise ConfigError(f"{path}: two cells set the same values {point}")
-        ids.add(cell.id)
+        ids.add(id_)
         try:
             resolved = set_keys(base, common.items(), "set")
             resolved = set_keys(resolved, profile_set.items(), "profile")
@@ -189,12 +188,12 @@ def load_sweep(path: str | Path, profile: str | None = None,
             for rule in rules:
                 if _matches(to_dict(from_dict(resolved)), rule["match"]):
                     extra.update(rule["set"])
-            cell.config = from_dict(set_keys(set_keys(resolved, extra.items(), "profile"),
-                                             point.items(), "cell"))
-            build_world(cell.config.scenario)
+            config = from_dict(set_keys(set_keys(resolved, extra.items(), "profile"),
+                                        point.items(), "cell"))
+            build_world(config.scenario)
         except MinibotsError as exc:
-            cell.config, cell.error = None, f"cell {cell.id}: {exc}"
-        sweep.cells.append(cell)
+            raise ConfigError(f"{path}: cell {id_}: {exc}") from None
+        sweep.cells.append(Cell(id=id_, keys=point, config=config))
     return sweep
 
 
@@ -249,8 +248,7 @@ def check_resume(out: Path, sweep: Sweep) -> None:
                             f"{SWEEP_FILE}): pass a new or empty directory")
     for cell in sweep.cells:
         saved = cell_dir(out, cell) / "run" / "config.yaml"
-        if cell.config is not None and saved.is_file() and saved.read_text() != dump_yaml(
-                cell.config):
+        if saved.is_file() and saved.read_text() != dump_yaml(cell.config):
             raise MinibotsError(f"{saved} was trained with another config than the sweep now "
                                 f"asks for (sweep file or --profile changed): pass a new --out")
 
@@ -396,13 +394,10 @@ def run_sweep(sweep: Sweep, out: Path, workers: int = 1, scheduler: str | None =
                                  f"{sweep.text}")
     report = SweepReport()
     todo: list[Task] = []
-    total = sum(c.config.train.runs for c in sweep.cells if c.config is not None)
+    total = sum(c.config.train.runs for c in sweep.cells)
     done_runs = 0
     for cell in sweep.cells:
-        if cell.error is not None:
-            report.failed[cell.id] = cell.error
-            write_file(cell_dir(out, cell) / "error.txt", cell.error + "\n")
-        elif is_complete(out, cell):
+        if is_complete(out, cell):
             report.skipped.append(cell.id)
             done_runs += cell.config.train.runs
         else:
@@ -431,8 +426,7 @@ def describe(sweep: Sweep) -> str:
     """One line per cell: id and swept values (for --dry-run)."""
     lines = [f"{len(sweep.cells)} cells, profile {sweep.profile or '-'}"]
     for cell in sweep.cells:
-        budget = "" if cell.config is None else (
-            f"  ({cell.config.train.runs} runs x {cell.config.train.episodes:,} episodes)")
-        lines.append(f"  {cell.id}{budget}" + (f"  INVALID: {cell.error}" if cell.error else ""))
+        lines.append(f"  {cell.id}  ({cell.config.train.runs} runs x "
+                     f"{cell.config.train.episodes:,} episodes)")
     return "\n".join(lines)
 

@@ -117,15 +117,29 @@ def test_local_sweep_resume_and_rows_equal_evaluate(tmp_path):
     assert (out / "sweep.csv").read_text() == before
 
 
-def test_a_failing_cell_is_reported_and_the_others_finish(tmp_path):
-    path = write_sweep(tmp_path / "s.yaml", grid={"reward.k": [1, "lots"]})
+def test_a_cell_failing_while_it_runs_is_reported_and_the_others_finish(tmp_path,
+                                                                       monkeypatch):
+    """A task that fails (its worker lost, say) gets error.txt; the other cells finish."""
+    from typer.testing import CliRunner
+
+    from minibots import sweep as sw
+    from minibots.cli import app
+
+    def local(tasks, workers):   # in this process: cell reward.k=5 loses its worker
+        for cell, data in tasks:
+            yield (sw.CellResult(cell.id, error="worker lost") if cell.keys["reward.k"] == 5
+                   else sw.run_cell(cell.id, data, os.cpu_count()))
+
+    monkeypatch.setattr(sw, "_local", local)
+    path = write_sweep(tmp_path / "s.yaml", grid={"reward.k": [1, 5]})
     out = tmp_path / "out"
-    result = run_cli(*["sweep", "--config", str(path), "--out", str(out), "--quiet"])
-    assert result.returncode == 1
+    result = CliRunner().invoke(app, ["sweep", "--config", str(path), "--out", str(out),
+                                      "--quiet"])
+    assert result.exit_code == 1, result.output
     assert "1 cells computed, 0 already complete, 1 failed" in result.stdout
-    assert "failed: cell reward.k=lots: reward.k = 'lots'" in result.stderr
+    assert "failed: cell reward.k=5: worker lost" in result.stderr
     assert [r["cell"] for r in rows(out)] == ["reward.k=1"]
-    assert "reward.k = 'lots'" in (out / "cells" / "reward.k=lots" / "error.txt").read_text()
+    assert (out / "cells" / "reward.k=5" / "error.txt").read_text() == "worker lost\n"
 
 
 def test_changed_sweep_refuses_the_old_directory(tmp_path):

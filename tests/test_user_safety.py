@@ -158,3 +158,21 @@ def test_out_cannot_be_the_working_directory_or_its_parent(tmp_path, empty_cfg,
     assert_refused(invoke("train", "-c", empty_cfg, "-o", out, "--overwrite", "-q", *BUDGET),
                    "current directory or one of its parents")
     assert snapshot(tmp_path) == before
+
+
+# ------------------------------------------------------------------ 4: sweep cells
+
+@pytest.mark.parametrize("grid, fragments", [
+    ({"reward.kk": [1, 2]}, ["cell reward.kk=1", "unknown key reward.kk"]),
+    ({"reward.k": [1, "lots"]}, ["cell reward.k=lots", "reward.k = 'lots'"]),
+])
+@pytest.mark.parametrize("dry_run", [False, True])
+def test_a_bad_cell_stops_the_sweep_before_it_starts(tmp_path, grid, fragments, dry_run):
+    sweep = write_yaml(tmp_path / "s.yaml", {"base": str(CONFIGS / "scenario_a.yaml"),
+                                              "grid": grid})
+    before = snapshot(tmp_path)
+    result = invoke("sweep", "-c", sweep, "-o", tmp_path / "out", "-q",
+                    *(["--dry-run"] if dry_run else []))
+    assert_refused(result, str(sweep), *fragments)
+    assert result.stdout == ""
+    assert snapshot(tmp_path) == before
