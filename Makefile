@@ -20,7 +20,7 @@ install: $(STAMP)  ## Create .venv and install minibots with the dev extra
 
 demo: $(STAMP)  ## Train scenario a (8 runs, 20,000 episodes), print Table 2, draw two figures
 	$(BIN)/minibots train --config configs/demo.yaml --out runs/demo --overwrite
-	$(BIN)/minibots evaluate --run runs/demo --out runs/demo_table2.csv
+	$(BIN)/minibots evaluate --run runs/demo --out runs/demo_table2.csv --overwrite
 	$(BIN)/minibots plot curves runs/demo --out runs/demo_curves.png
 	$(BIN)/minibots plot trajectories runs/demo --out runs/demo_trajectories.png
 

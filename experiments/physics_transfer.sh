@@ -22,10 +22,11 @@ mkdir -p "$OUT"
   --profile "${PROFILE:-quick}" --quiet
 dirs=()
 for s in a b c d e f; do dirs+=(--run "$RUNS/cells/algorithm=double,scenario=$s/run"); done
-"$MB" evaluate "${dirs[@]}" --out "$OUT/transfer_grid.csv" --record 4 > /dev/null
-"$MB" evaluate "${dirs[@]}" --motion surrogate "${LIMIT[@]}" --record 4 \
+"$MB" evaluate "${dirs[@]}" --out "$OUT/transfer_grid.csv" --record 4 --overwrite \
+  > /dev/null
+"$MB" evaluate "${dirs[@]}" --motion surrogate "${LIMIT[@]}" --record 4 --overwrite \
   --out "$OUT/transfer_surrogate.csv" > /dev/null
-"$MB" evaluate "${dirs[@]}" --motion ode --episodes "$ODE_EPISODES" "${LIMIT[@]}" "${ODE_DT[@]}" --record 4 \
+"$MB" evaluate "${dirs[@]}" --motion ode --episodes "$ODE_EPISODES" "${LIMIT[@]}" "${ODE_DT[@]}" --record 4 --overwrite \
   --out "$OUT/transfer_ode.csv" > /dev/null
 for s in a c f; do
   for m in grid surrogate ode; do

@@ -25,9 +25,9 @@ for s in a b c d e f; do
   for a in double single; do t2+=(--run "$(cell table2 "algorithm=$a,scenario=$s")"); done
 done
 "$MB" evaluate "${t2[@]}" --out "$OUT/table2.csv" --markdown "$OUT/table2_strict.md" \
-  --record 10 > /dev/null
+  --record 10 --overwrite > /dev/null
 "$MB" evaluate "${t2[@]}" --out "$OUT/table2.csv" --markdown "$OUT/table2_paper_metrics.md" \
-  --metrics paper --record 10 > /dev/null
+  --metrics paper --record 0 --overwrite > /dev/null
 # The README's picture: a successful recorded test episode (else the first) of scenario f.
 "$MB" plot animate "$(cell table2 algorithm=double,scenario=f)" --episode first-success \
   --out "$OUT/scenario_f.gif"
@@ -45,7 +45,7 @@ cp "$RUNS/fig7_kc/sweep.csv" "$OUT/fig7_kc.csv"
 "$MB" plot sweep "$OUT/fig7_kc.csv" --out "$OUT/fig7_kc.png"
 # Fig 5 (single robot).
 "$MB" evaluate --run "$(cell fig5_single algorithm=double)" --run "$(cell fig5_single algorithm=single)" \
-  --out "$OUT/fig5_single.csv" --markdown "$OUT/fig5_single.md" --record 10 > /dev/null
+  --out "$OUT/fig5_single.csv" --markdown "$OUT/fig5_single.md" --record 10 --overwrite > /dev/null
 "$MB" plot curves "$(cell fig5_single algorithm=double)" "$(cell fig5_single algorithm=single)" \
   --out "$OUT/fig5_single.png"
 "$MB" plot trajectories "$(cell fig5_single algorithm=double)" --episodes 5 \

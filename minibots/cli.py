@@ -201,6 +201,8 @@ def evaluate(
                                          "DIR/test_episodes_<motion>.npz, one point per "
                                          "decision; 0: write nothing into the run "
                                          "directories)."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace existing output "
+                                   "files and recordings."),
     threads: int = typer.Option(0, help="Numba threads (0 = all cores)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar (surrogate / "
                                "ode)."),
@@ -219,16 +221,17 @@ def evaluate(
         if len(set(names)) < len(names):
             raise MinibotsError("--out, --per-run and --markdown must be different files")
         for path, option in outputs:
-            ev.check_output(path, option)
+            ev.check_output(path, option, overwrite)
         _set_threads(threads)
         physical = motion != "grid"
         if episodes is None:
             episodes = 100 if physical else 1000
         if record is None:
             record = 0 if physical else 10
+        ev.check_request(run, episodes, seed, record, motion, set_ or [], overwrite)
         with _Bar("test episodes", quiet or not physical) as bar:
-            results = ev.evaluate(run, episodes, seed, record, motion, set_ or [],
-                                  progress=bar)
+            results = ev.run_tests(run, episodes, seed, record, motion, set_ or [],
+                                   progress=bar)
         rows = [ev.table_row(r) for r in results]
         text = ev.report(rows, metrics)
         if physical:
@@ -243,16 +246,17 @@ def evaluate(
                                             ev.PER_RUN_COLUMNS))
         if markdown is not None:
             write_file(markdown, ev.report(rows, metrics, markdown=True))
-        written = [str(p) for p, _ in outputs]
-        if record:
-            written += [str(ev.write_recording(r)) for r in results]
+        recorded = [ev.write_recording(r) for r in results] if record else []
     except MinibotsError as exc:
         _fail(str(exc))
     except KeyboardInterrupt:  # every file is written whole or not at all
         typer.echo("interrupted", err=True)
         raise typer.Exit(130)
     typer.echo(text, nl=False)
-    typer.echo("wrote " + ", ".join(written))
+    typer.echo("wrote " + ", ".join(str(p) for p, _ in outputs))
+    for path in recorded:
+        typer.echo(f"recorded {min(record, episodes)} test episodes per run into the run "
+                   f"directory: {path}")
 
 
 @app.command()
@@ -524,7 +528,7 @@ def calibrate(
 
     try:
         cfg = load_config(config, set_ or [])
-        check_output(out, "--out")
+        check_output(out, "--out", overwrite=True)
         if seed < 0:
             raise MinibotsError(f"--seed = {seed}: expected an integer >= 0")
         _set_threads(threads)

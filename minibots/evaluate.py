@@ -448,12 +448,14 @@ def report(rows: list[dict], metrics: str = "strict", markdown: bool = False) ->
 
 # ---------------------------------------------------------------- writing
 
-def check_output(path: Path, option: str) -> None:
-    """A file path that can be written: not a directory, below a writable directory
-    (missing parents are created when writing)."""
+def check_output(path: Path, option: str, overwrite: bool) -> None:
+    """A file path that can be written: not a directory, not an existing file unless
+    overwrite, below a writable directory (missing parents are created when writing)."""
     path = Path(path)
     if path.is_dir():
         raise MinibotsError(f"{option} {path} is a directory; expected a file name")
+    if path.exists() and not overwrite:
+        raise MinibotsError(f"{option} {path} exists; pass --overwrite to replace it")
     check_writable(path)
 
 
@@ -513,13 +515,12 @@ def write_recording(ev: Evaluation) -> Path:
     return path
 
 
-def evaluate(run_dirs: list[Path], episodes: int = 1000, seed: int | None = None,
-             record: int = 0, motion: str = "grid", overrides: list[str] | None = None,
-             progress=None) -> list[Evaluation]:
-    """Check every run directory first (so a bad one fails before any test), then load
-    and test each in turn; the results keep no tables. ``motion`` and ``overrides`` (of
-    robot.* / motion.* keys) as in evaluate_run / motion_config; progress(done, total)
-    counts the test episodes of all directories."""
+def check_request(run_dirs: list[Path], episodes: int = 1000, seed: int | None = None,
+                  record: int = 0, motion: str = "grid", overrides: list[str] | None = None,
+                  overwrite: bool = True) -> None:
+    """Refuse bad options and run directories before any test: every directory complete
+    and readable, the overrides allowed, and with ``record`` its recording writable and,
+    unless ``overwrite``, not there yet."""
     from .motion.lockstep import PHYSICAL_MODELS
 
     if motion not in ("grid",) + PHYSICAL_MODELS:
@@ -541,10 +542,21 @@ def evaluate(run_dirs: list[Path], episodes: int = 1000, seed: int | None = None
     for d in run_dirs:  # check them all; keep one directory's tables in memory at a time
         run = load_run(d)
         motion_config(run.config, overrides)
+        recording = run.path / recording_file(motion)
         if record and not os.access(run.path, os.W_OK):
-            raise MinibotsError(f"cannot write {run.path / RECORDING_FILE}: {run.path} "
-                                f"is not writable (pass --record 0 to skip recording)")
+            raise MinibotsError(f"cannot write {recording}: {run.path} is not writable "
+                                f"(pass --record 0 to skip recording)")
+        if record and recording.exists() and not overwrite:
+            raise MinibotsError(f"{recording} exists; pass --overwrite to replace it (or "
+                                f"--record 0 to keep it)")
         del run
+
+
+def run_tests(run_dirs: list[Path], episodes: int = 1000, seed: int | None = None,
+              record: int = 0, motion: str = "grid", overrides: list[str] | None = None,
+              progress=None) -> list[Evaluation]:
+    """Load and test each run directory (checked by check_request) in turn; the results
+    keep no tables. progress(done, total) counts the test episodes of all directories."""
     results = []
     for k, d in enumerate(run_dirs):
         run = load_run(d)
@@ -555,3 +567,13 @@ def evaluate(run_dirs: list[Path], episodes: int = 1000, seed: int | None = None
         result.run.q = None  # the tables are no longer needed
         results.append(result)
     return results
+
+
+def evaluate(run_dirs: list[Path], episodes: int = 1000, seed: int | None = None,
+             record: int = 0, motion: str = "grid", overrides: list[str] | None = None,
+             progress=None) -> list[Evaluation]:
+    """Check every run directory first (so a bad one fails before any test), then test
+    them: ``motion`` and ``overrides`` (of robot.* / motion.* keys) as in evaluate_run /
+    motion_config, ``progress`` as in run_tests."""
+    check_request(run_dirs, episodes, seed, record, motion, overrides)
+    return run_tests(run_dirs, episodes, seed, record, motion, overrides, progress)

@@ -167,7 +167,8 @@ def test_cli_evaluate_under_ode(tmp_path):
     assert {"time_to_goal_s_mean", "decisions_mean"} <= set(rows[0])
     assert "on ode: time to goal" in done.stdout
     done = run_cli("evaluate", "--run", run, "--out", out, "--motion", "surrogate",
-                   "--episodes", "3", "--record", "2", "-q", *sets(["motion.max_decisions=30"]))
+                   "--episodes", "3", "--record", "2", "-q", "--overwrite",
+                   *sets(["motion.max_decisions=30"]))
     assert done.returncode == 0, done.stderr
     with np.load(run / "test_episodes_surrogate.npz") as rec:
         assert rec["xs"].shape[:2] == (2, 2) and str(rec["motion"]) == "surrogate"

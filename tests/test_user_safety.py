@@ -13,6 +13,7 @@ from typer.testing import CliRunner
 from conftest import CONFIGS, sets, write_yaml
 from minibots import rundir
 from minibots.cli import app
+from test_evaluate import diagonal_first, make_run
 
 BUDGET = sets(["scenario=a", "train.runs=1", "train.episodes=50", "eval.episodes=5",
                "eval.curve_points=0"])
@@ -176,3 +177,44 @@ def test_a_bad_cell_stops_the_sweep_before_it_starts(tmp_path, grid, fragments, 
     assert_refused(result, str(sweep), *fragments)
     assert result.stdout == ""
     assert snapshot(tmp_path) == before
+
+
+# ------------------------------------------------------------------ 5: evaluate outputs
+
+@pytest.fixture
+def run(tmp_path) -> Path:
+    return make_run(tmp_path / "run", [diagonal_first])
+
+
+@pytest.mark.parametrize("option", ["--out", "--per-run", "--markdown"])
+def test_evaluate_refuses_an_existing_output_file(tmp_path, run, option):
+    outputs = {"--out": tmp_path / "t.csv", "--per-run": tmp_path / "r.csv",
+               "--markdown": tmp_path / "t.md"}
+    outputs[option].write_text("someone's file\n")
+    before = snapshot(tmp_path)
+    args = [a for o, p in outputs.items() for a in (o, p)]
+    assert_refused(invoke("evaluate", "--run", run, "--episodes", 5, *args),
+                   option, str(outputs[option]), "--overwrite")
+    assert snapshot(tmp_path) == before
+
+
+def test_evaluate_replaces_a_recording_only_with_overwrite(tmp_path, run):
+    recording = run / "test_episodes.npz"
+    recording.write_bytes(b"an earlier recording")
+    before = snapshot(tmp_path)
+    assert_refused(invoke("evaluate", "--run", run, "--episodes", 5, "--out", tmp_path / "t.csv"),
+                   str(recording), "--overwrite", "--record 0")
+    assert snapshot(tmp_path) == before
+
+    kept = invoke("evaluate", "--run", run, "--episodes", 5, "--record", 0, "--out",
+                  tmp_path / "t.csv")
+    assert kept.exit_code == 0, kept.output
+    assert recording.read_bytes() == b"an earlier recording"
+    assert "recorded" not in kept.stdout
+
+    again = invoke("evaluate", "--run", run, "--episodes", 5, "--record", 3, "--out",
+                   tmp_path / "t.csv", "--overwrite")
+    assert again.exit_code == 0, again.output
+    assert recording.read_bytes() != b"an earlier recording"
+    assert (f"recorded 3 test episodes per run into the run directory: {recording}"
+            in again.stdout)
