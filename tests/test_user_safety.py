@@ -218,3 +218,38 @@ def test_evaluate_replaces_a_recording_only_with_overwrite(tmp_path, run):
     assert recording.read_bytes() != b"an earlier recording"
     assert (f"recorded 3 test episodes per run into the run directory: {recording}"
             in again.stdout)
+
+
+# ------------------------------------------------------------------ 6: progress in logs
+
+def test_training_logs_plain_progress_lines_when_stderr_is_not_a_terminal(tmp_path,
+                                                                          empty_cfg):
+    result = invoke("train", "-c", empty_cfg, "-o", tmp_path / "run", *BUDGET,
+                    *sets(["train.episodes=20000", "eval.curve_points=10",
+                           "eval.curve_episodes=5"]))
+    assert result.exit_code == 0, result.output
+    lines = result.stderr.splitlines()
+    assert len(lines) >= 6 and all(line.startswith("training: ") for line in lines), lines
+    assert all(" episodes (" in line and "train success" in line for line in lines)
+    assert sum("episodes/s, ETA " in line for line in lines) >= 4, lines
+    assert lines[-1].startswith("training: 20,000/20,000 episodes (100 %), ")
+    assert ", in " in lines[-1]
+    percents = [int(line.split("(")[1].split(" %")[0]) for line in lines]
+    assert percents == sorted(percents) and len(set(p // 10 for p in percents)) >= 6
+    assert "━" not in result.output
+
+
+def test_progress_lines_come_every_tenth_or_every_30_seconds(capsys, monkeypatch):
+    from minibots import cli
+
+    clock = iter([0.0, 0.0, 10.0, 31.0, 45.0, 50.0, 81.0, 90.0])   # entering, then updates
+    monkeypatch.setattr(cli.time, "monotonic", lambda: next(clock))
+    with cli._Bar("work", False, "items") as update:
+        for done in (1, 2, 3, 4, 120, 121, 130):
+            update(done, 1000, "")
+    assert capsys.readouterr().err.splitlines() == [
+        "work: 1/1,000 items (0 %)",                                      # the first update
+        "work: 3/1,000 items (0 %), 0.065 items/s, ETA 4 h 17 min",       # 31 s later
+        "work: 120/1,000 items (12 %), 2.4 items/s, ETA 6 min 10 s",      # a tenth more
+        "work: 121/1,000 items (12 %), 1.5 items/s, ETA 9 min 53 s",      # 31 s later
+        "work: 130/1,000 items (13 %), 1.4 items/s, ETA 10 min 07 s"]     # the last one
