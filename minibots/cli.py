@@ -187,7 +187,8 @@ def evaluate(
                                        "(default: each run's eval.seed, else train.seed, "
                                        "which replays the training's final test)."),
     per_run: Optional[Path] = typer.Option(None, "--per-run", help="Also write a CSV with "
-                                           "one row per run."),
+                                           "one row per run (test_seed: the master seed, "
+                                           "run_test_seed: the run's own test stream)."),
     markdown: Optional[Path] = typer.Option(None, help="Also write the printed tables as "
                                             "Markdown to this file."),
     metrics: str = typer.Option("strict", help="Reading the printed table shows: strict "

@@ -64,8 +64,11 @@ TABLE_COLUMNS = ("scenario", "algorithm", "runs", "test_episodes", "test_seed",
 MOTION_MEASURES = ("time_to_goal_s", "decisions")
 MOTION_TABLE_COLUMNS = TABLE_COLUMNS + ("motion",) + tuple(
     f"{key}_{s}" for key in MOTION_MEASURES for s in ("mean", "std"))
-PER_RUN_COLUMNS = ("scenario", "algorithm", "run", "test_seed", "run_seed", "test_episodes",
-                   *(f"{stem}" for stem, _ in MEASURES.values()), "k", "c", "train_episodes")
+# test_seed is the master seed (--seed) of every run's test, run_test_seed the seed of the
+# run's own test stream (summary.json's train_seed is that of its training stream).
+PER_RUN_COLUMNS = ("scenario", "algorithm", "run", "test_seed", "run_test_seed",
+                   "test_episodes", *(f"{stem}" for stem, _ in MEASURES.values()), "k", "c",
+                   "train_episodes")
 METRICS = {  # --metrics: which reading of success and path the Table 2 view shows
     "strict": (("success_rate", "success (%)"), ("path_length", "path (cm)")),
     "paper": (("no_failure_rate", "no failure (%)"), ("path_steps", "path (moves)")),
@@ -320,7 +323,7 @@ def per_run_rows(ev: Evaluation) -> list[dict]:
     for row in ev.rows:
         out.append({"scenario": c.scenario.name, "algorithm": c.algorithm, "run": row["run"],
                     "test_seed": ev.seed,
-                    "run_seed": seeding.run_seed(ev.seed, row["run"], seeding.TEST),
+                    "run_test_seed": seeding.run_seed(ev.seed, row["run"], seeding.TEST),
                     "test_episodes": ev.episodes,
                     **{stem: row[key] * scale for key, (stem, scale) in MEASURES.items()},
                     **_settings(c), "run_dir": str(ev.run.path)})

@@ -5,7 +5,8 @@
     curve.csv      run, episode, epsilon, success_rate, path_length_cm, no_failure_rate,
                    path_steps (greedy test at regular points of training)
     summary.json   status (running | interrupted | complete), runs (final greedy test per
-                   run), aggregates, timings, versions, git
+                   run, with the seed of its training stream, train_seed), aggregates,
+                   timings, versions, git
     checkpoint.npz while not complete: the whole training state (train.TrainResult),
                    from which `minibots train --resume DIR` continues bit-identically
 
@@ -119,7 +120,7 @@ def summary(result: TrainResult, status: str = "complete") -> dict:
     runs = []
     for row in result.test:
         runs.append({"run": row["run"],
-                     "seed": seeding.run_seed(c.train.seed, row["run"], seeding.TRAIN),
+                     "train_seed": seeding.run_seed(c.train.seed, row["run"], seeding.TRAIN),
                      **{k: _clean(float(v)) for k, v in row.items() if k != "run"}})
     aggregate = {}
     for key in RATE_KEYS:

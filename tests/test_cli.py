@@ -16,11 +16,12 @@ import pytest
 import yaml
 
 from conftest import CONFIGS, HEXA_SCENARIO, TINY, run_cli, sets, write_yaml
+from minibots import seeding
 from minibots.config import Config, builtin_scenarios, documented_defaults, load_config
 
 CURVE_COLUMNS = ["run", "episode", "epsilon", "success_rate", "path_length_cm",
                  "no_failure_rate", "path_steps"]
-RUN_KEYS = {"run", "seed", "success_rate", "no_failure_rate", "truncation_rate",
+RUN_KEYS = {"run", "train_seed", "success_rate", "no_failure_rate", "truncation_rate",
             "path_length_cm", "path_steps"}
 SUMMARY_KEYS = {"runs", "train_seconds", "episodes_per_second", "robot_steps_per_second",
                 "versions", "git_revision", "status"}
@@ -350,12 +351,13 @@ def test_summary_json(runs):
     assert [r["run"] for r in doc["runs"]] == [0, 1]
     for run in doc["runs"]:
         assert RUN_KEYS <= set(run)
-        assert isinstance(run["seed"], int)
+        assert isinstance(run["train_seed"], int)
         for key in ("success_rate", "no_failure_rate", "truncation_rate"):
             assert 0 <= run[key] <= 1, (key, run[key])
         for key in ("path_length_cm", "path_steps"):
             assert run[key] is None or run[key] > 0
-    assert doc["runs"][0]["seed"] != doc["runs"][1]["seed"]
+    assert doc["runs"][0]["train_seed"] != doc["runs"][1]["train_seed"]
+    assert doc["runs"][0]["train_seed"] == seeding.run_seed(3, 0, seeding.TRAIN)
     assert doc["train_seconds"] > 0
     assert doc["episodes_per_second"] > 0 and doc["robot_steps_per_second"] > 0
     assert doc["versions"]["minibots"] and doc["versions"]["numba"]

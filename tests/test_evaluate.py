@@ -202,7 +202,8 @@ def test_table2_csv_end_to_end_with_known_numbers(tmp_path):
     assert [int(r["run"]) for r in runs] == [0, 1]
     assert [float(r["success_rate"]) for r in runs] == [100.0, 0.0]
     assert runs[1]["path_length"] == ""  # no successful episode: no path
-    assert runs[0]["run_seed"] != runs[1]["run_seed"]
+    assert [int(r["run_test_seed"]) for r in runs] == [
+        seeding.run_seed(9, r, seeding.TEST) for r in (0, 1)]
 
     assert "50.0 ± 50.0" in proc.stdout and "10.83 ± 0.00" in proc.stdout
     text = md.read_text()
