@@ -69,6 +69,11 @@ MOTION_TABLE_COLUMNS = TABLE_COLUMNS + ("motion",) + tuple(
 PER_RUN_COLUMNS = ("scenario", "algorithm", "run", "test_seed", "run_test_seed",
                    "test_episodes", *(f"{stem}" for stem, _ in MEASURES.values()), "k", "c",
                    "train_episodes")
+# Decimals the CSVs keep of each measurement (rates in % 6, paths and times 4: below any
+# test's resolution, above float noise); config values (k, c, ...) are written as given.
+CSV_DECIMALS = {**{f"{stem}{s}": 6 if stem.endswith("_rate") else 4
+                   for stem, _ in MEASURES.values() for s in ("", "_mean", "_std")},
+                **{f"{key}_{s}": 4 for key in MOTION_MEASURES for s in ("mean", "std")}}
 METRICS = {  # --metrics: which reading of success and path the Table 2 view shows
     "strict": (("success_rate", "success (%)"), ("path_length", "path (cm)")),
     "paper": (("no_failure_rate", "no failure (%)"), ("path_steps", "path (moves)")),
@@ -339,23 +344,26 @@ def columns(rows: list[dict], fixed: tuple[str, ...]) -> list[str]:
     return [*fixed, *differing, "run_dir"]
 
 
-def _cell(value):
+def _cell(column: str, value):
     if isinstance(value, (float, np.floating)):
-        return "" if math.isnan(value) else repr(float(value))
+        if math.isnan(value):
+            return ""
+        digits = CSV_DECIMALS.get(column)
+        return repr(float(value) if digits is None else round(float(value), digits))
     if isinstance(value, np.integer):
         return int(value)
     return value
 
 
 def csv_text(rows: list[dict], fixed: tuple[str, ...] = TABLE_COLUMNS) -> str:
-    """Rows as CSV text (NaN as an empty cell)."""
+    """Rows as CSV text (NaN as an empty cell, measurements rounded to CSV_DECIMALS)."""
     fields = columns(rows, fixed)
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=fields, extrasaction="ignore",
                             lineterminator="\n")
     writer.writeheader()
     for row in rows:
-        writer.writerow({k: _cell(v) for k, v in row.items()})
+        writer.writerow({k: _cell(k, v) for k, v in row.items()})
     return buffer.getvalue()
 
 

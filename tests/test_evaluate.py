@@ -193,7 +193,7 @@ def test_table2_csv_end_to_end_with_known_numbers(tmp_path):
     assert int(row["test_seed"]) == 9 and row["env.move_order"] == "sequential"
     assert float(row["success_rate_mean"]) == 50.0 and float(row["success_rate_std"]) == 50.0
     assert float(row["off_board_rate_mean"]) == 50.0
-    assert float(row["path_length_mean"]) == pytest.approx(8 + 2 * SQRT2)
+    assert float(row["path_length_mean"]) == pytest.approx(8 + 2 * SQRT2, abs=5e-5)  # 4 decimals
     assert float(row["path_length_std"]) == 0.0 and float(row["path_steps_mean"]) == 10.0
     assert int(row["runs_with_success"]) == 1
     assert (float(row["k"]), float(row["c"]), int(row["train_episodes"])) == (2.0, 0.25, 10)

@@ -253,3 +253,28 @@ def test_progress_lines_come_every_tenth_or_every_30_seconds(capsys, monkeypatch
         "work: 120/1,000 items (12 %), 2.4 items/s, ETA 6 min 10 s",      # a tenth more
         "work: 121/1,000 items (12 %), 1.5 items/s, ETA 9 min 53 s",      # 31 s later
         "work: 130/1,000 items (13 %), 1.4 items/s, ETA 10 min 07 s"]     # the last one
+
+
+# ------------------------------------------------------------------ 9: smaller ones
+
+def test_csv_floats_are_rounded_to_the_measurements_precision():
+    from minibots import evaluate as ev
+    from minibots.config import from_dict
+
+    run = ev.LoadedRun(path=Path("run"), config=from_dict({"reward": {"c": 0.1}}), q=None,
+                       summary={})
+    row = {"run": 0, "success_rate": 0.267, "no_failure_rate": 0.1 + 0.2,
+           "truncation_rate": 0.033, "path_length_cm": 10.828427124746192,
+           "path_steps": 2 / 3, **{f"{c}_rate": 0.0 for c in ev.CAUSES}}
+    evaluation = ev.Evaluation(run=run, seed=1, episodes=1000, rows=[row, row])
+    per_run = ev.csv_text(ev.per_run_rows(evaluation), ev.PER_RUN_COLUMNS)
+    values = dict(zip(*[line.split(",") for line in per_run.splitlines()[:2]]))
+    assert values["success_rate"] == "26.7"                 # not 26.700000000000003
+    assert values["no_failure_rate"] == "30.0"
+    assert (values["path_length"], values["path_steps"]) == ("10.8284", "0.6667")
+    assert values["c"] == "0.1"                             # a config value, as given
+    table = ev.csv_text([ev.table_row(evaluation)])
+    values = dict(zip(*[line.split(",") for line in table.splitlines()]))
+    assert (values["success_rate_mean"], values["success_rate_std"]) == ("26.7", "0.0")
+    assert values["path_length_mean"] == "10.8284"
+
