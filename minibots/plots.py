@@ -174,6 +174,11 @@ def plot_curves(run_dirs: list[Path], out: Path, metrics: str = "strict",
             ax.set_xlabel("training episodes")
             ax.set_ylabel(title)
     axes[0].set_ylim(-2, 102)
+    path_column = CURVE_METRICS[metrics][1][0]
+    if not any(frame[path_column].notna().any() for _, _, frame in data):
+        axes[1].set_yticks([])
+        axes[1].text(0.5, 0.5, "no test episode succeeded:\nno path length to show",
+                     transform=axes[1].transAxes, ha="center", va="center", color="0.35")
     axes[0].legend(loc="best", fontsize="small")
     fig.suptitle("Learning curves: greedy tests during training, mean ± std over runs")
     return save(fig, out)

@@ -278,3 +278,24 @@ def test_csv_floats_are_rounded_to_the_measurements_precision():
     assert (values["success_rate_mean"], values["success_rate_std"]) == ("26.7", "0.0")
     assert values["path_length_mean"] == "10.8284"
 
+
+def test_curves_say_so_when_no_test_episode_succeeded(tmp_path, monkeypatch):
+    from minibots import plots
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "summary.json").write_text(json.dumps({"scenario": "f", "algorithm": "double"}))
+    (run / "curve.csv").write_text(
+        "run,episode,epsilon,success_rate,path_length_cm,no_failure_rate,path_steps\n"
+        "0,100,0.5,0.0,,0.0,\n0,200,0.4,0.0,,0.1,\n")
+    drawn = []
+    monkeypatch.setattr(plots, "save", lambda fig, out: drawn.append(fig) or out)
+    for metrics in ("strict", "paper"):
+        result = invoke("plot", "curves", run, "--out", tmp_path / "c.png", "--metrics",
+                        metrics)
+        assert result.exit_code == 0, result.output
+        path_panel = drawn[-1].axes[1]
+        assert [t.get_text() for t in path_panel.texts] == [
+            "no test episode succeeded:\nno path length to show"]
+        assert list(path_panel.get_yticks()) == []
+        assert len(drawn[-1].axes[0].texts) == 0
