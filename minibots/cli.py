@@ -277,7 +277,7 @@ def sweep(
                                 "thread each (0 = one per core)."),
     scheduler: Optional[str] = typer.Option(None, help="Run the cells on a Dask cluster "
                                             "instead, e.g. tcp://HOST:8786 (pip install "
-                                            "'minibots[dist]')."),
+                                            "'minibots\\[dist]')."),   # \[: rich markup
     dry_run: bool = typer.Option(False, "--dry-run", help="List the cells and stop."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:

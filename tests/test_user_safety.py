@@ -299,3 +299,26 @@ def test_curves_say_so_when_no_test_episode_succeeded(tmp_path, monkeypatch):
             "no test episode succeeded:\nno path length to show"]
         assert list(path_panel.get_yticks()) == []
         assert len(drawn[-1].axes[0].texts) == 0
+
+
+def test_every_option_help_is_shown_whole():
+    """Rich markup must not eat text: 'minibots[dist]' stays in sweep --help."""
+    import typer
+
+    def commands(group, prefix):
+        for name, command in group.commands.items():
+            if hasattr(command, "commands"):
+                yield from commands(command, prefix + [name])
+            else:
+                yield prefix + [name], command
+
+    for path, command in commands(typer.main.get_command(app), []):
+        result = CliRunner().invoke(app, path + ["--help"], env={"COLUMNS": "300"})
+        assert result.exit_code == 0, result.output
+        shown = " ".join(result.stdout.replace("│", " ").split())
+        for param in command.params:
+            if param.help:
+                text = " ".join(param.help.replace("\\[", "[").split())
+                assert text in shown, (path, param.name, text)
+        if path == ["sweep"]:
+            assert "(pip install 'minibots[dist]')" in shown
