@@ -322,3 +322,12 @@ def test_every_option_help_is_shown_whole():
                 assert text in shown, (path, param.name, text)
         if path == ["sweep"]:
             assert "(pip install 'minibots[dist]')" in shown
+
+
+@pytest.mark.parametrize("args, fragment", [(["--motion", "warp"], "--motion = 'warp'"),
+                                            (["--motion", "ode", "--episodes", "0"],
+                                             "--episodes = 0")])
+def test_a_bad_evaluate_option_draws_no_progress_bar(tmp_path, run, args, fragment):
+    result = invoke("evaluate", "--run", run, "--out", tmp_path / "t.csv", *args)
+    assert_refused(result, fragment)
+    assert result.stdout == ""
