@@ -376,14 +376,22 @@ def _pm(mean: float, std: float, digits: int) -> str:
 
 
 def _labels(rows: list[dict]) -> list[str]:
-    """Row label per table row: the scenario, or scenario (run dir) where two run
-    directories share a scenario and an algorithm."""
-    seen: dict[tuple, int] = {}
+    """Row label per table row: the scenario; where a scenario has two rows of one
+    algorithm, each of its rows adds its training budget, or its run directory if the
+    budgets do not tell them apart."""
+    by_scenario: dict[str, list[dict]] = {}
     for row in rows:
-        seen[(row["scenario"], row["algorithm"])] = seen.get(
-            (row["scenario"], row["algorithm"]), 0) + 1
-    return [row["scenario"] if seen[(row["scenario"], row["algorithm"])] == 1
-            else f"{row['scenario']} ({row['run_dir']})" for row in rows]
+        by_scenario.setdefault(row["scenario"], []).append(row)
+    labels = []
+    for row in rows:
+        same = by_scenario[row["scenario"]]
+        if len({r["algorithm"] for r in same}) == len(same):
+            labels.append(row["scenario"])
+        elif len({(r["algorithm"], r["train_episodes"]) for r in same}) == len(same):
+            labels.append(f"{row['scenario']} ({row['train_episodes']:,} episodes)")
+        else:
+            labels.append(f"{row['scenario']} ({row['run_dir']})")
+    return labels
 
 
 def table2(rows: list[dict], metrics: str = "strict") -> tuple[list[str], list[list[str]]]:
@@ -417,13 +425,14 @@ def table2(rows: list[dict], metrics: str = "strict") -> tuple[list[str], list[l
 
 
 def failure_table(rows: list[dict]) -> tuple[list[str], list[list[str]]]:
-    """Header and body of the failure breakdown: per run directory the mean over runs of
-    each cause's share of test episodes (%)."""
-    header = ["scenario", "algorithm", "runs", "episodes", "success",
+    """Header and body of the failure breakdown: per run directory its budget and the mean
+    over runs of each cause's share of test episodes (%)."""
+    header = ["scenario", "algorithm", "runs", "train episodes", "test episodes", "success",
               *(CAUSE_LABELS[c] for c in CAUSES)]
     body = []
     for label, row in zip(_labels(rows), rows):
-        body.append([label, row["algorithm"], str(row["runs"]), str(row["test_episodes"]),
+        body.append([label, row["algorithm"], str(row["runs"]),
+                     f"{row['train_episodes']:,}", str(row["test_episodes"]),
                      f"{row['success_rate_mean']:.1f}",
                      *(f"{row[f'{c}_rate_mean']:.1f}" for c in CAUSES)])
     return header, body

@@ -331,3 +331,34 @@ def test_a_bad_evaluate_option_draws_no_progress_bar(tmp_path, run, args, fragme
     result = invoke("evaluate", "--run", run, "--out", tmp_path / "t.csv", *args)
     assert_refused(result, fragment)
     assert result.stdout == ""
+
+
+def table_rows(*specs) -> list[dict]:
+    """Table 2 rows of (scenario, algorithm, train episodes, run directory)."""
+    from minibots import evaluate as ev
+
+    measures = {f"{stem}_{s}": 50.0 for stem, _ in ev.MEASURES.values() for s in ("mean", "std")}
+    return [{"scenario": s, "algorithm": a, "train_episodes": n, "run_dir": d, "runs": 2,
+             "test_episodes": 10, **measures} for s, a, n, d in specs]
+
+
+def test_rows_of_one_scenario_are_labelled_alike_and_show_their_budgets():
+    from minibots import evaluate as ev
+
+    def labels(rows):
+        return [line[0] for line in ev.table2(rows)[1]]
+
+    # One row per algorithm: the scenario alone, Double and Single Q on one line.
+    rows = table_rows(("f", "double", 25_000_000, "runs/fd"), ("f", "single", 5_000_000,
+                                                                "runs/fs"))
+    assert labels(rows) == ["f"]
+    # Two double rows: every row of f says its budget, or its directory if that is shared.
+    rows = table_rows(("f", "double", 20_000, "runs/long"), ("f", "double", 5_000, "runs/short"),
+                      ("f", "single", 5_000, "runs/single"), ("a", "double", 5_000, "runs/a"))
+    assert labels(rows) == ["f (20,000 episodes)", "f (5,000 episodes)", "a"]
+    rows = table_rows(("f", "double", 5_000, "runs/one"), ("f", "double", 5_000, "runs/two"),
+                      ("f", "single", 5_000, "runs/single"))
+    assert labels(rows) == ["f (runs/one)", "f (runs/two)", "f (runs/single)"]
+    header, body = ev.failure_table(rows)
+    assert header[3:5] == ["train episodes", "test episodes"]
+    assert [line[3] for line in body] == ["5,000"] * 3
