@@ -362,3 +362,13 @@ def test_rows_of_one_scenario_are_labelled_alike_and_show_their_budgets():
     header, body = ev.failure_table(rows)
     assert header[3:5] == ["train episodes", "test episodes"]
     assert [line[3] for line in body] == ["5,000"] * 3
+
+
+def test_the_license_is_an_spdx_string_for_a_setuptools_that_reads_it():
+    """A TOML-table license makes setuptools >= 77 print ~30 lines of deprecation warnings
+    at every install (make demo); the string form needs setuptools >= 77."""
+    import tomllib
+
+    project = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
+    assert project["project"]["license"] == "MIT"
+    assert project["build-system"]["requires"] == ["setuptools>=77"]
