@@ -534,6 +534,7 @@ def calibrate(
         check_output(out, "--out", overwrite=True)
         if seed < 0:
             raise MinibotsError(f"--seed = {seed}: expected an integer >= 0")
+        cal.check_budget(robots, decisions)
         _set_threads(threads)
         with _Bar("decisions", quiet) as bar:
             doc = cal.calibrate(cfg, robots, decisions, seed, progress=bar)

@@ -327,13 +327,20 @@ def _local(tasks: list[Task], workers: int) -> Iterator[CellResult]:
             raise
 
 
-def _dask(tasks: list[Task], scheduler: str) -> Iterator[CellResult]:
-    """Cells as tasks on a Dask distributed cluster; results come back to this client."""
+def check_scheduler(scheduler: str) -> None:
+    """Refuse --scheduler before anything is written: Dask missing, or a refused address."""
     try:
-        from distributed import Client, as_completed
+        import distributed  # noqa: F401
     except ImportError:
         raise MinibotsError("--scheduler needs Dask: pip install 'minibots[dist]'") from None
     _check_reachable(scheduler)
+
+
+def _dask(tasks: list[Task], scheduler: str) -> Iterator[CellResult]:
+    """Cells as tasks on a Dask distributed cluster (check_scheduler first); results come
+    back to this client."""
+    from distributed import Client, as_completed
+
     try:
         client = Client(scheduler, timeout=20)
     except (OSError, TimeoutError) as exc:
@@ -387,6 +394,8 @@ def run_sweep(sweep: Sweep, out: Path, workers: int = 1, scheduler: str | None =
     from .config import to_dict
 
     out = Path(out)
+    if scheduler:
+        check_scheduler(scheduler)
     check_resume(out, sweep)
     for where in (out, out / "cells", *(cell_dir(out, c) for c in sweep.cells)):
         remove_partials(where)   # temporaries of a sweep killed mid-write

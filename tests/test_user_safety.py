@@ -134,16 +134,22 @@ BAD_OPTIONS = {
                           "--threads", "-1"], "--threads"),
     "calibrate-threads": (["calibrate", "-c", str(CONFIGS / "physics.yaml"), "-o",
                            "{tmp}/cal.yaml", "--threads", "-1"], "--threads"),
-    "sweep-workers": (["sweep", "-c", "{cfg}", "-o", "{tmp}/sw", "--workers", "-1"],
+    "calibrate-robots": (["calibrate", "-c", str(CONFIGS / "physics.yaml"), "-o",
+                          "{tmp}/cal.yaml", "--robots", "1"], "--robots = 1"),
+    "sweep-workers": (["sweep", "-c", "{sweep}", "-o", "{tmp}/sw", "--workers", "-1"],
                       "--workers"),
+    "sweep-scheduler": (["sweep", "-c", "{sweep}", "-o", "{tmp}/sw", "--scheduler",
+                         "tcp://127.0.0.1:9"], "--scheduler tcp://127.0.0.1:9"),
 }
 
 
 @pytest.mark.parametrize("args, fragment", BAD_OPTIONS.values(), ids=BAD_OPTIONS)
 def test_a_bad_option_creates_nothing(tmp_path, empty_cfg, args, fragment):
     interrupted_run(tmp_path / "old")
+    sweep = write_yaml(tmp_path / "s.yaml", {"base": str(CONFIGS / "scenario_a.yaml"),
+                                              "grid": {"reward.k": [1]}})
     before = snapshot(tmp_path)
-    args = [a.format(cfg=empty_cfg, tmp=tmp_path) for a in args]
+    args = [a.format(cfg=empty_cfg, sweep=sweep, tmp=tmp_path) for a in args]
     assert_refused(invoke(*args, "-q"), fragment)
     assert snapshot(tmp_path) == before
 

@@ -56,13 +56,18 @@ def _body_motion(start: np.ndarray, end: np.ndarray) -> np.ndarray:
                      np.degrees(end[2] - start[2])])
 
 
-def measure(config: Config, robots: int = 64, decisions: int = 4, seed: int = 0,
-            progress: Callable[[int, int], None] | None = None) -> dict[str, np.ndarray]:
-    """Per-decision motions (3, samples) of every situation (see the module docstring)."""
+def check_budget(robots: int, decisions: int) -> None:
+    """Refuse --robots / --decisions too small to measure a mean and a std."""
     if robots < 2:
         raise MinibotsError(f"--robots = {robots}: expected at least 2 per situation")
     if decisions < 1:
         raise MinibotsError(f"--decisions = {decisions}: expected at least 1")
+
+
+def measure(config: Config, robots: int = 64, decisions: int = 4, seed: int = 0,
+            progress: Callable[[int, int], None] | None = None) -> dict[str, np.ndarray]:
+    """Per-decision motions (3, samples) of every situation (see the module docstring)."""
+    check_budget(robots, decisions)
     robot = _robot(config)
     c = robot.control
     groups = ("translate", "turn_ccw", "turn_cw", "switch_translate", "switch_ccw",
