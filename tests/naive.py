@@ -309,8 +309,10 @@ def argmax_random(values, rng):
 
 def choose(tables, i, s, eps, rng):
     """Epsilon-greedy on Q (single) or on (A + B) / 2 (double)."""
-    if eps > 0.0 and rng.uniform() < eps:
-        return rng.below(8)
+    if eps > 0.0:
+        u = rng.next_u64()
+        if (u >> 11) * 2.0**-53 < eps:   # one draw: explore on its top 53 bits,
+            return u % 8                 # the action from its low 3
     if tables.n_tables == 1:
         values = tables.row(i, 0, s)
     else:

@@ -389,14 +389,15 @@ TRAIN_CASES = {
                                                         "goal_obstacles": False}),
     "f-double-bootstrap": ("f", "double", {"train__truncation": "bootstrap",
                                            "train__max_steps": 8}),
-    "single-double": ("single", "double", {"reward__L": 100.0, "reward__c": 1.0}),
+    "single-double": ("single", "double", {"reward__L": 100.0, "reward__c": 1.0,
+                                           "train__max_steps": 60}),
 }
 
 
 def tiny_config(scenario, algorithm, overrides, episodes=None, runs=2, max_steps=30):
-    """A tiny training; four-robot scenarios get more episodes so that robots park."""
+    """A tiny training; a, f and the single robot get more episodes so that robots park."""
     if episodes is None:
-        episodes = 1500 if scenario in ("a", "f") else 500
+        episodes = 1500 if scenario in ("a", "f", "single") else 500
     settings = dict(algorithm=algorithm, train__episodes=episodes, train__runs=runs,
                     train__seed=11, train__max_steps=max_steps, train__epsilon__every=5)
     settings.update(overrides)

@@ -150,3 +150,31 @@ def stack_copy(typingctx, a, n):
         return out._getvalue()
 
     return sig, codegen
+
+
+@intrinsic
+def stack_like(typingctx, a):
+    """A copy of the 2-D C-contiguous array a on the caller's stack (its size known only at
+    run time): valid until the calling kernel returns, so it must not escape it. Memory
+    the kernel's other arrays cannot point into, so loads from it are not redone after
+    every store to them."""
+    if not (isinstance(a, types.Array) and a.ndim == 2 and a.layout == "C"):
+        return None
+    sig = a(a)
+
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        src = context.make_array(aryty)(context, builder, args[0])
+        item = context.get_data_type(aryty.dtype)
+        shape = cgutils.unpack_tuple(builder, src.shape, 2)
+        count = builder.mul(shape[0], shape[1])
+        data = builder.alloca(item, size=count)
+        size = context.get_constant(types.intp, context.get_abi_sizeof(item))
+        cgutils.raw_memcpy(builder, data, src.data, count, context.get_abi_sizeof(item))
+        out = context.make_array(aryty)(context, builder)
+        strides = cgutils.unpack_tuple(builder, src.strides, 2)
+        context.populate_array(out, data=data, shape=shape, strides=strides, itemsize=size,
+                               meminfo=None)
+        return out._getvalue()
+
+    return sig, codegen

@@ -7,9 +7,11 @@ greedy), ``train_run`` / ``evaluate_run`` loop over one run's episodes, and
 results are identical for any thread count and chunking.
 
 Random draws, in order, per joint step: for each unparked robot in index order its action
-(a uniform if epsilon > 0, then an action index if exploring, or a tie index if several
-actions share the greedy value); the move order if sequential; then for each unparked
-robot in index order its update (double: the table coin, then a tie index at s' if needed).
+(if epsilon > 0, one 64-bit draw: exploring when its top 53 bits as a uniform in [0, 1)
+are below epsilon, the action then being its low 3 bits; when greedy, a tie index only if
+several actions share the greedy value); the move order if sequential; then for each
+unparked robot in index order its update (double: the table bit, then a tie index at s'
+only if several actions tie there).
 """
 
 from typing import NamedTuple
@@ -21,8 +23,8 @@ from .grid import (DOUBLE, N_ACTIONS, SINGLE, SQRT2, STEP_LIMIT, draw_starts,
                    encode_state, epsilon_at, index, joint_step, pair_distances,
                    shuffle_order)
 from .options import INLINE_JIT, JIT, PARALLEL_JIT, SERIAL_JIT
-from .intrinsics import lowest_bit, popcount, prefetch, stack_copy, tied_actions
-from .rng import below, bit, store_words, uniform
+from .intrinsics import lowest_bit, popcount, prefetch, stack_copy, stack_like, tied_actions
+from .rng import below, bit, next_u64, store_words, u53
 
 # Columns of the per-run test statistics written by evaluate_runs.
 STAT_COLUMNS = ("episodes", "success", "no_failure", "truncated", "off_board", "zone",
@@ -30,6 +32,8 @@ STAT_COLUMNS = ("episodes", "success", "no_failure", "truncated", "off_board", "
                 "start_failed")
 _SUCCESS, _NO_FAILURE, _TRUNCATED, _CAUSE0 = 1, 2, 3, 4
 _PATH_CM, _PATH_STEPS, _START_FAILED = 9, 10, 11
+assert N_ACTIONS == 8   # an exploring action is the low 3 bits of a draw
+_ACTION_BITS = np.uint64(N_ACTIONS - 1)
 
 
 class Buffers(NamedTuple):
@@ -80,9 +84,12 @@ def greedy_action(q, i, s, rng):
 
 @njit(**INLINE_JIT)
 def choose_action(q, i, s, eps, rng):
-    """Epsilon-greedy action of robot i at state s."""
-    if eps > 0.0 and uniform(rng) < eps:
-        return below(rng, N_ACTIONS)
+    """Epsilon-greedy action of robot i at state s: one draw decides exploration (its top
+    53 bits as a uniform against eps) and the random action (its low 3 bits)."""
+    if eps > 0.0:
+        u = next_u64(rng)
+        if u53(u) < eps:
+            return np.int64(u & _ACTION_BITS)
     return greedy_action(q, i, s, rng)
 
 
@@ -246,7 +253,8 @@ def _columns(scratch):
 @njit(**SERIAL_JIT)
 def train_run(q, rng, world, rules, scratch, first_episode, last_episode, counters):
     """Serial training of one run on episodes [first_episode, last_episode)."""
-    buf = _columns(scratch)
+    buf = _columns(Scratch(stack_like(scratch.ints), stack_like(scratch.floats),
+                           stack_like(scratch.bools)))
     for e in range(first_episode, last_episode):
         flags, success, steps, _, _ = run_episode(
             q, world, rules, rng, buf, epsilon_at(rules, e), True)

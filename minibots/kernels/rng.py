@@ -51,9 +51,15 @@ def next_u64(s):
 
 
 @njit(**INLINE_JIT)
+def u53(u):
+    """The uniform float64 in [0, 1) of a 64-bit output: its top 53 bits."""
+    return np.float64(u >> np.uint64(11)) * _U53
+
+
+@njit(**INLINE_JIT)
 def uniform(s):
-    """Uniform float64 in [0, 1) from the top 53 bits."""
-    return np.float64(next_u64(s) >> np.uint64(11)) * _U53
+    """Uniform float64 in [0, 1) from the top 53 bits of the next output."""
+    return u53(next_u64(s))
 
 
 @njit(**INLINE_JIT)
