@@ -152,29 +152,33 @@ def stack_copy(typingctx, a, n):
     return sig, codegen
 
 
+
 @intrinsic
-def stack_like(typingctx, a):
-    """A copy of the 2-D C-contiguous array a on the caller's stack (its size known only at
-    run time): valid until the calling kernel returns, so it must not escape it. Memory
-    the kernel's other arrays cannot point into, so loads from it are not redone after
-    every store to them."""
-    if not (isinstance(a, types.Array) and a.ndim == 2 and a.layout == "C"):
+def stack_zeros(typingctx, rows, cols, dtype):
+    """A zeroed C-contiguous (rows, cols) array of dtype on the caller's stack, rows known
+    at run time and cols a literal: valid until the calling kernel returns, so it must not
+    escape it. The kernel's other arrays cannot point into it, so its values are not
+    reloaded after every store to them, and its constant row stride needs no multiply."""
+    if not (isinstance(cols, types.IntegerLiteral) and isinstance(dtype, types.NumberClass)):
         return None
-    sig = a(a)
+    width = cols.literal_value
+    element = dtype.instance_type
+    result = types.Array(element, 2, "C")
+    sig = result(rows, cols, dtype)
 
     def codegen(context, builder, signature, args):
-        aryty = signature.args[0]
-        src = context.make_array(aryty)(context, builder, args[0])
-        item = context.get_data_type(aryty.dtype)
-        shape = cgutils.unpack_tuple(builder, src.shape, 2)
-        count = builder.mul(shape[0], shape[1])
+        item = context.get_data_type(element)
+        itemsize = context.get_abi_sizeof(item)
+        n = context.cast(builder, args[0], signature.args[0], types.intp)
+        intp = context.get_value_type(types.intp)
+        count = builder.mul(n, ir.Constant(intp, width))
         data = builder.alloca(item, size=count)
-        size = context.get_constant(types.intp, context.get_abi_sizeof(item))
-        cgutils.raw_memcpy(builder, data, src.data, count, context.get_abi_sizeof(item))
-        out = context.make_array(aryty)(context, builder)
-        strides = cgutils.unpack_tuple(builder, src.strides, 2)
-        context.populate_array(out, data=data, shape=shape, strides=strides, itemsize=size,
-                               meminfo=None)
+        cgutils.memset(builder, data, builder.mul(count, ir.Constant(intp, itemsize)), 0)
+        out = context.make_array(result)(context, builder)
+        const = lambda v: context.get_constant(types.intp, v)   # noqa: E731
+        context.populate_array(out, data=data, shape=[n, const(width)],
+                               strides=[const(width * itemsize), const(itemsize)],
+                               itemsize=const(itemsize), meminfo=None)
         return out._getvalue()
 
     return sig, codegen

@@ -23,7 +23,7 @@ from .grid import (DOUBLE, N_ACTIONS, SINGLE, SQRT2, STEP_LIMIT, draw_starts,
                    encode_state, epsilon_at, index, joint_step, pair_distances,
                    shuffle_order)
 from .options import INLINE_JIT, JIT, PARALLEL_JIT, SERIAL_JIT
-from .intrinsics import lowest_bit, popcount, prefetch, stack_copy, stack_like, tied_actions
+from .intrinsics import lowest_bit, popcount, prefetch, stack_copy, stack_zeros, tied_actions
 from .rng import below, bit, next_u64, store_words, u53
 
 # Columns of the per-run test statistics written by evaluate_runs.
@@ -242,6 +242,13 @@ def make_scratch(n):
 
 
 @njit(**INLINE_JIT)
+def stack_scratch(n):
+    """A Scratch of n robots on the caller's stack (intrinsics.stack_zeros)."""
+    return Scratch(stack_zeros(n, 15, np.int64), stack_zeros(n, 2, np.float64),
+                   stack_zeros(n, 2, np.bool_))
+
+
+@njit(**INLINE_JIT)
 def _columns(scratch):
     """The Buffers of a Scratch: its columns."""
     i, f, b = scratch.ints, scratch.floats, scratch.bools
@@ -253,8 +260,7 @@ def _columns(scratch):
 @njit(**SERIAL_JIT)
 def train_run(q, rng, world, rules, scratch, first_episode, last_episode, counters):
     """Serial training of one run on episodes [first_episode, last_episode)."""
-    buf = _columns(Scratch(stack_like(scratch.ints), stack_like(scratch.floats),
-                           stack_like(scratch.bools)))
+    buf = _columns(stack_scratch(q.shape[0]))
     for e in range(first_episode, last_episode):
         flags, success, steps, _, _ = run_episode(
             q, world, rules, rng, buf, epsilon_at(rules, e), True)
