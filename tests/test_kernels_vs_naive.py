@@ -101,6 +101,28 @@ def test_xoshiro_matches_kernel_rng():
 
 
 @njit
+def _choose_many(q, eps, state, count):
+    out = np.zeros(8, np.int64)
+    for _ in range(count):
+        out[learning.choose_action(q, 0, 0, eps, state)] += 1
+    return out
+
+
+@pytest.mark.parametrize("eps", [1.0, 0.3, 0.0])
+def test_one_draw_epsilon_greedy_has_the_specified_distribution(eps):
+    """Explore with probability eps and then pick each of the 8 actions with probability
+    1/8 (the draw's low bits), else the greedy action: frequencies within 5 sigma."""
+    q = np.zeros((1, 1, 2, 8))
+    q[0, 0, 0, 5] = 1.0   # a unique greedy action
+    count = 200_000
+    got = _choose_many(q, eps, seeding.states(3, 1, seeding.TRAIN)[0].copy(), count)
+    want = np.full(8, eps / 8)
+    want[5] += 1.0 - eps
+    sigma = np.sqrt(count * want * (1 - want))
+    assert np.all(np.abs(got - count * want) <= 5 * sigma + 1e-9), (got, count * want)
+
+
+@njit
 def _tied_actions(q, i, s, t, two):
     return intrinsics.tied_actions(q, i, s, t, two)
 
