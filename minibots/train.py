@@ -124,6 +124,14 @@ def start_state(config: Config) -> TrainResult:
                        counters=np.zeros((t.runs, 3), np.int64))
 
 
+def _ready_kernels(q: np.ndarray, rng: np.ndarray, world: World, rules: Rules,
+                   counters: np.ndarray) -> None:
+    """Compile (or load from the cache) the training and test kernels with calls that do
+    no work, so that the training clock, and the throughput it reports, leave them out."""
+    train_chunk(q, rng, world, rules, 0, 0, counters)
+    evaluate_runs(q[:0], rng[:0], world, rules, 0, np.zeros((0, len(STAT_COLUMNS))))
+
+
 @contextlib.contextmanager
 def _stop_requests() -> Iterator[Callable[[], bool]]:
     """While training, Ctrl-C and SIGTERM only ask the loop to stop after its chunk (so the
@@ -169,6 +177,7 @@ def train(config: Config, progress: Callable[[Progress], None] | None = None,
     stops = curve_episodes(t.episodes, config.eval.curve_points)
     chunk = 256
     done = result.episodes_done
+    _ready_kernels(q, rng, world, rules, counters)
     start = time.perf_counter() - result.train_seconds
     saved = time.perf_counter()
     with _stop_requests() as stop_requested:
