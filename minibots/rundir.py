@@ -18,6 +18,7 @@ checkpoints into it, and writes the results last, summary.json after everything 
 from __future__ import annotations
 
 import csv
+import functools
 import json
 import math
 import platform
@@ -52,15 +53,18 @@ def check_destination(out: Path, overwrite: bool) -> None:
 
 
 def versions() -> dict:
-    import numba
-    import pandas
-    import yaml
+    """The versions that produced a result; read from the installed metadata, so that
+    writing a summary does not import pandas (half a second of every training's start)."""
+    from importlib.metadata import version
 
     return {"minibots": __version__, "python": platform.python_version(),
-            "numpy": np.__version__, "numba": numba.__version__,
-            "pandas": pandas.__version__, "pyyaml": yaml.__version__}
+            **{name: version(dist) for name, dist in _VERSIONED}}
 
 
+_VERSIONED = (("numpy", "numpy"), ("numba", "numba"), ("pandas", "pandas"), ("pyyaml", "PyYAML"))
+
+
+@functools.cache
 def git_revision() -> str | None:
     """The source checkout's commit (with '-dirty' if it has local changes), if any."""
     here = Path(__file__).resolve().parent
