@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import json
 import resource
+import shutil
+import subprocess
 import time
+from pathlib import Path
 from typing import Iterator
 
 from .config import Config, from_dict
@@ -22,6 +26,41 @@ def _rates(result: TrainResult) -> tuple[float, float]:
     runs = result.config.train.runs
     return (result.episodes_done * runs / result.train_seconds,
             result.robot_steps / result.train_seconds)
+
+
+# The independent C++ implementation of the grid rules, beside a source checkout.
+REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "bench" / "reference.cpp"
+
+
+def _reference_binary() -> Path | None:
+    """reference.cpp built (once per change of it) into the user cache, or None when the
+    source or g++ is missing."""
+    if not REFERENCE.is_file() or shutil.which("g++") is None:
+        return None
+    binary = Path.home() / ".cache" / "minibots-reference" / "reference"
+    if not binary.exists() or binary.stat().st_mtime < REFERENCE.stat().st_mtime:
+        binary.parent.mkdir(parents=True, exist_ok=True)
+        subprocess.run(["g++", "-O3", "-march=native", "-std=c++17", "-o", str(binary),
+                        str(REFERENCE)], check=True, capture_output=True)
+    return binary
+
+
+def reference_line(scenario: str, algorithm: str, episodes: int, every: int,
+                   minibots_seconds: float) -> str:
+    """The reference's training time on the one-thread work (default reading), as a ratio
+    to minibots' (>= 1: minibots is faster), or why it was skipped."""
+    binary = _reference_binary()
+    if binary is None:
+        return f"  reference : skipped (needs g++ and {REFERENCE})"
+    if algorithm not in ("single", "double"):
+        return f"  reference : skipped (it has no algorithm {algorithm})"
+    done = subprocess.run([str(binary), scenario, algorithm, str(episodes), str(every), "1",
+                           "10", "--steplen", "--truncfail"], capture_output=True, text=True)
+    if done.returncode != 0:
+        return f"  reference : skipped ({done.stderr.strip() or 'it failed'})"
+    seconds = json.loads(done.stdout)["train_seconds"]
+    return (f"  reference : {episodes / seconds:>10,.0f} episodes/s, one thread, the same "
+            f"work; ratio reference/minibots training time = {seconds / minibots_seconds:.2f}")
 
 
 def run_bench(scenario: str, algorithm: str, runs: int, episodes: int, every: int,
@@ -52,6 +91,8 @@ def run_bench(scenario: str, algorithm: str, runs: int, episodes: int, every: in
         eps1, steps1 = _rates(one)
         yield (f"  one thread: {eps1:>10,.0f} episodes/s {steps1 / 1e6:7.1f} M robot-steps/s "
                f"(1 run x {single_episodes:,} episodes, epsilon.every {scaled_every})")
+        yield reference_line(scenario, algorithm, single_episodes, scaled_every,
+                             one.train_seconds)
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     yield (f"  tables {result.q.nbytes / 2**20:.0f} MB, peak resident memory {peak_mb:.0f} MB "
            f"(grid training)")
