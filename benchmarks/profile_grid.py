@@ -49,13 +49,12 @@ def run_kernel(out: Path, episodes: int, every: int) -> None:
     cfg = _config("f", "double", 1, max(episodes, 10), every)
     state = start_state(cfg)
     world, rules = build_world_for(cfg), build_rules(cfg)
-    scratch = learning.make_scratch(state.q.shape[1])
     counters = np.zeros(3, np.int64)
-    learning.train_run(state.q[0], state.rng[0], world, rules, scratch, 0, 0, counters)
+    learning.train_run(state.q[0], state.rng[0], world, rules, 0, 0, counters)
     overload = next(iter(learning.train_run.overloads.values()))
     address = overload.library.get_pointer_to_function(overload.fndesc.llvm_func_name)
     (out / "code.bin").write_bytes(ctypes.string_at(address, _readable(address)))
-    learning.train_run(state.q[0], state.rng[0], world, rules, scratch, 0, episodes, counters)
+    learning.train_run(state.q[0], state.rng[0], world, rules, 0, episodes, counters)
     (out / "kernel.txt").write_text(f"{address:#x} {counters[0]}\n")
 
 

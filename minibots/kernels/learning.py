@@ -22,7 +22,7 @@ from numba import njit, prange
 from .grid import (DOUBLE, N_ACTIONS, SINGLE, SQRT2, STEP_LIMIT, draw_starts,
                    encode_state, epsilon_at, index, joint_step, pair_distances,
                    shuffle_order)
-from .options import INLINE_JIT, JIT, PARALLEL_JIT, SERIAL_JIT
+from .options import INLINE_JIT, PARALLEL_JIT, SERIAL_JIT
 from .intrinsics import lowest_bit, popcount, prefetch, stack_copy, stack_zeros, tied_actions
 from .rng import below, bit, next_u64, store_words, u53
 
@@ -234,16 +234,10 @@ class Scratch(NamedTuple):
     bools: np.ndarray
 
 
-@njit(**JIT)
-def make_scratch(n):
-    """Episode scratch for one run of n robots, allocated by (and private to) its thread."""
-    return Scratch(np.zeros((n, 15), np.int64), np.zeros((n, 2), np.float64),
-                   np.zeros((n, 2), np.bool_))
-
-
 @njit(**INLINE_JIT)
 def stack_scratch(n):
-    """A Scratch of n robots on the caller's stack (intrinsics.stack_zeros)."""
+    """A zeroed Scratch of n robots on the caller's stack (intrinsics.stack_zeros): private
+    to its thread, and memory the tables' stores cannot touch."""
     return Scratch(stack_zeros(n, 15, np.int64), stack_zeros(n, 2, np.float64),
                    stack_zeros(n, 2, np.bool_))
 
@@ -258,7 +252,7 @@ def _columns(scratch):
 
 
 @njit(**SERIAL_JIT)
-def train_run(q, rng, world, rules, scratch, first_episode, last_episode, counters):
+def train_run(q, rng, world, rules, first_episode, last_episode, counters):
     """Serial training of one run on episodes [first_episode, last_episode)."""
     buf = _columns(stack_scratch(q.shape[0]))
     for e in range(first_episode, last_episode):
@@ -278,8 +272,7 @@ def train_chunk(q, rng, world, rules, first_episode, last_episode, counters):
     counters[r] accumulates (robot-steps, training successes, start-draw failure).
     """
     for r in prange(q.shape[0]):
-        train_run(q[r], rng[r], world, rules, make_scratch(q.shape[1]), first_episode,
-                  last_episode, counters[r])
+        train_run(q[r], rng[r], world, rules, first_episode, last_episode, counters[r])
 
 
 @njit(**INLINE_JIT)
@@ -301,9 +294,9 @@ def tally(out, flags, success, path_cm, path_steps):
 
 
 @njit(**SERIAL_JIT)
-def evaluate_run(q, rng, world, rules, scratch, episodes, out):
+def evaluate_run(q, rng, world, rules, episodes, out):
     """Greedy test of one run; out gets the counts and sums named by STAT_COLUMNS."""
-    buf = _columns(scratch)
+    buf = _columns(stack_scratch(q.shape[0]))
     out[:] = 0.0
     for _ in range(episodes):
         flags, success, _, path_cm, path_steps = run_episode(
@@ -318,4 +311,4 @@ def evaluate_run(q, rng, world, rules, scratch, episodes, out):
 def evaluate_runs(q, rng, world, rules, episodes, stats):
     """Greedy test (epsilon 0, no learning) of every run on ``episodes`` fresh episodes."""
     for r in prange(q.shape[0]):
-        evaluate_run(q[r], rng[r], world, rules, make_scratch(q.shape[1]), episodes, stats[r])
+        evaluate_run(q[r], rng[r], world, rules, episodes, stats[r])
