@@ -101,6 +101,28 @@ def test_xoshiro_matches_kernel_rng():
 
 
 @njit
+def _choose_many(q, eps, state, count):
+    out = np.zeros(8, np.int64)
+    for _ in range(count):
+        out[learning.choose_action(q, 0, 0, eps, state)] += 1
+    return out
+
+
+@pytest.mark.parametrize("eps", [1.0, 0.3, 0.0])
+def test_one_draw_epsilon_greedy_has_the_specified_distribution(eps):
+    """Explore with probability eps and then pick each of the 8 actions with probability
+    1/8 (the draw's low bits), else the greedy action: frequencies within 5 sigma."""
+    q = np.zeros((1, 1, 2, 8))
+    q[0, 0, 0, 5] = 1.0   # a unique greedy action
+    count = 200_000
+    got = _choose_many(q, eps, seeding.states(3, 1, seeding.TRAIN)[0].copy(), count)
+    want = np.full(8, eps / 8)
+    want[5] += 1.0 - eps
+    sigma = np.sqrt(count * want * (1 - want))
+    assert np.all(np.abs(got - count * want) <= 5 * sigma + 1e-9), (got, count * want)
+
+
+@njit
 def _tied_actions(q, i, s, t, two):
     return intrinsics.tied_actions(q, i, s, t, two)
 
@@ -389,14 +411,15 @@ TRAIN_CASES = {
                                                         "goal_obstacles": False}),
     "f-double-bootstrap": ("f", "double", {"train__truncation": "bootstrap",
                                            "train__max_steps": 8}),
-    "single-double": ("single", "double", {"reward__L": 100.0, "reward__c": 1.0}),
+    "single-double": ("single", "double", {"reward__L": 100.0, "reward__c": 1.0,
+                                           "train__max_steps": 60}),
 }
 
 
 def tiny_config(scenario, algorithm, overrides, episodes=None, runs=2, max_steps=30):
-    """A tiny training; four-robot scenarios get more episodes so that robots park."""
+    """A tiny training; a, f and the single robot get more episodes so that robots park."""
     if episodes is None:
-        episodes = 1500 if scenario in ("a", "f") else 500
+        episodes = 1500 if scenario in ("a", "f", "single") else 500
     settings = dict(algorithm=algorithm, train__episodes=episodes, train__runs=runs,
                     train__seed=11, train__max_steps=max_steps, train__epsilon__every=5)
     settings.update(overrides)
@@ -412,8 +435,7 @@ def kernel_train(config):
     for r in range(runs):
         q = np.zeros((world.cell.shape[0], world.n_states, tables, grid.N_ACTIONS))
         counters = np.zeros(3, np.int64)
-        scratch = learning.make_scratch(world.cell.shape[0])
-        learning.train_run(q, states[r], world, rules, scratch, 0, config.train.episodes,
+        learning.train_run(q, states[r], world, rules, 0, config.train.episodes,
                            counters)
         assert counters[2] == 0
         out.append((q, int(counters[0]), int(counters[1]), states[r]))

@@ -7,9 +7,11 @@ greedy), ``train_run`` / ``evaluate_run`` loop over one run's episodes, and
 results are identical for any thread count and chunking.
 
 Random draws, in order, per joint step: for each unparked robot in index order its action
-(a uniform if epsilon > 0, then an action index if exploring, or a tie index if several
-actions share the greedy value); the move order if sequential; then for each unparked
-robot in index order its update (double: the table coin, then a tie index at s' if needed).
+(if epsilon > 0, one 64-bit draw: exploring when its top 53 bits as a uniform in [0, 1)
+are below epsilon, the action then being its low 3 bits; when greedy, a tie index only if
+several actions share the greedy value); the move order if sequential; then for each
+unparked robot in index order its update (double: the table bit, then a tie index at s'
+only if several actions tie there).
 """
 
 from typing import NamedTuple
@@ -20,9 +22,9 @@ from numba import njit, prange
 from .grid import (DOUBLE, N_ACTIONS, SINGLE, SQRT2, STEP_LIMIT, draw_starts,
                    encode_state, epsilon_at, index, joint_step, pair_distances,
                    shuffle_order)
-from .options import INLINE_JIT, JIT, PARALLEL_JIT, SERIAL_JIT
-from .intrinsics import lowest_bit, popcount, prefetch, stack_copy, tied_actions
-from .rng import below, bit, store_words, uniform
+from .options import INLINE_JIT, PARALLEL_JIT, SERIAL_JIT
+from .intrinsics import lowest_bit, popcount, prefetch, stack_copy, stack_zeros, tied_actions
+from .rng import below, bit, next_u64, store_words, u53
 
 # Columns of the per-run test statistics written by evaluate_runs.
 STAT_COLUMNS = ("episodes", "success", "no_failure", "truncated", "off_board", "zone",
@@ -30,6 +32,8 @@ STAT_COLUMNS = ("episodes", "success", "no_failure", "truncated", "off_board", "
                 "start_failed")
 _SUCCESS, _NO_FAILURE, _TRUNCATED, _CAUSE0 = 1, 2, 3, 4
 _PATH_CM, _PATH_STEPS, _START_FAILED = 9, 10, 11
+assert N_ACTIONS == 8   # an exploring action is the low 3 bits of a draw
+_ACTION_BITS = np.uint64(N_ACTIONS - 1)
 
 
 class Buffers(NamedTuple):
@@ -80,9 +84,12 @@ def greedy_action(q, i, s, rng):
 
 @njit(**INLINE_JIT)
 def choose_action(q, i, s, eps, rng):
-    """Epsilon-greedy action of robot i at state s."""
-    if eps > 0.0 and uniform(rng) < eps:
-        return below(rng, N_ACTIONS)
+    """Epsilon-greedy action of robot i at state s: one draw decides exploration (its top
+    53 bits as a uniform against eps) and the random action (its low 3 bits)."""
+    if eps > 0.0:
+        u = next_u64(rng)
+        if u53(u) < eps:
+            return np.int64(u & _ACTION_BITS)
     return greedy_action(q, i, s, rng)
 
 
@@ -227,11 +234,12 @@ class Scratch(NamedTuple):
     bools: np.ndarray
 
 
-@njit(**JIT)
-def make_scratch(n):
-    """Episode scratch for one run of n robots, allocated by (and private to) its thread."""
-    return Scratch(np.zeros((n, 15), np.int64), np.zeros((n, 2), np.float64),
-                   np.zeros((n, 2), np.bool_))
+@njit(**INLINE_JIT)
+def stack_scratch(n):
+    """A zeroed Scratch of n robots on the caller's stack (intrinsics.stack_zeros): private
+    to its thread, and memory the tables' stores cannot touch."""
+    return Scratch(stack_zeros(n, 15, np.int64), stack_zeros(n, 2, np.float64),
+                   stack_zeros(n, 2, np.bool_))
 
 
 @njit(**INLINE_JIT)
@@ -244,9 +252,9 @@ def _columns(scratch):
 
 
 @njit(**SERIAL_JIT)
-def train_run(q, rng, world, rules, scratch, first_episode, last_episode, counters):
+def train_run(q, rng, world, rules, first_episode, last_episode, counters):
     """Serial training of one run on episodes [first_episode, last_episode)."""
-    buf = _columns(scratch)
+    buf = _columns(stack_scratch(q.shape[0]))
     for e in range(first_episode, last_episode):
         flags, success, steps, _, _ = run_episode(
             q, world, rules, rng, buf, epsilon_at(rules, e), True)
@@ -264,8 +272,7 @@ def train_chunk(q, rng, world, rules, first_episode, last_episode, counters):
     counters[r] accumulates (robot-steps, training successes, start-draw failure).
     """
     for r in prange(q.shape[0]):
-        train_run(q[r], rng[r], world, rules, make_scratch(q.shape[1]), first_episode,
-                  last_episode, counters[r])
+        train_run(q[r], rng[r], world, rules, first_episode, last_episode, counters[r])
 
 
 @njit(**INLINE_JIT)
@@ -287,9 +294,9 @@ def tally(out, flags, success, path_cm, path_steps):
 
 
 @njit(**SERIAL_JIT)
-def evaluate_run(q, rng, world, rules, scratch, episodes, out):
+def evaluate_run(q, rng, world, rules, episodes, out):
     """Greedy test of one run; out gets the counts and sums named by STAT_COLUMNS."""
-    buf = _columns(scratch)
+    buf = _columns(stack_scratch(q.shape[0]))
     out[:] = 0.0
     for _ in range(episodes):
         flags, success, _, path_cm, path_steps = run_episode(
@@ -304,4 +311,4 @@ def evaluate_run(q, rng, world, rules, scratch, episodes, out):
 def evaluate_runs(q, rng, world, rules, episodes, stats):
     """Greedy test (epsilon 0, no learning) of every run on ``episodes`` fresh episodes."""
     for r in prange(q.shape[0]):
-        evaluate_run(q[r], rng[r], world, rules, make_scratch(q.shape[1]), episodes, stats[r])
+        evaluate_run(q[r], rng[r], world, rules, episodes, stats[r])
