@@ -36,6 +36,23 @@ def _set_threads(threads: int) -> None:
         numba.set_num_threads(threads)
 
 
+def _run_list(text: str | None) -> list[int] | None:
+    """--runs: comma-separated run indices and ranges (0,5-7), or None for all."""
+    from .errors import MinibotsError
+
+    if text is None:
+        return None
+    runs = []
+    for part in text.split(","):
+        lo, _, hi = part.strip().partition("-")
+        try:
+            runs += list(range(int(lo), int(hi or lo) + 1))
+        except ValueError:
+            raise MinibotsError(f"--runs = {text!r}: expected run indices such as 3 or "
+                                f"0,5-7") from None
+    return runs
+
+
 @app.command()
 def train(
     config: Optional[Path] = typer.Option(None, "--config", "-c",
@@ -48,6 +65,10 @@ def train(
                                           "or killed training in this run directory from its "
                                           "last checkpoint (same results as never stopping)."),
     threads: int = typer.Option(0, help="Numba threads (0 = all cores)."),
+    runs: Optional[str] = typer.Option(None, "--runs", help="Train only these run indices "
+                                       "(e.g. 3 or 0,5-7; of 0 to train.runs - 1), each "
+                                       "bit for bit as in a training of all runs: how a "
+                                       "sweep run's tables are made again from its seeds."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """Train every run of a config and write a run directory (tables, curve, summary).
@@ -65,16 +86,16 @@ def train(
     try:
         _set_threads(threads)
         if resume is not None:
-            if config is not None or out is not None or set_ or overwrite:
+            if config is not None or out is not None or set_ or overwrite or runs:
                 raise MinibotsError("--resume DIR takes the config and output from DIR: "
-                                    "drop --config, --out, --set and --overwrite")
+                                    "drop --config, --out, --set, --runs and --overwrite")
             out = resume
             state = rundir.load_checkpoint(resume)
             rundir.check_space(out, state.q.nbytes)
         else:
             if config is None or out is None:
                 raise MinibotsError("pass --config FILE and --out DIR (or --resume DIR)")
-            state = start_state(load_config(config, set_ or []))
+            state = start_state(load_config(config, set_ or []), _run_list(runs))
             rundir.start_run(out, state, overwrite)
         cfg = state.config
         with _Bar("training", quiet, "episodes") as bar:
@@ -279,13 +300,20 @@ def sweep(
                                             "instead, e.g. tcp://HOST:8786 (pip install "
                                             "'minibots\\[dist]')."),   # \[: rich markup
     dry_run: bool = typer.Option(False, "--dry-run", help="List the cells and stop."),
+    tables: bool = typer.Option(True, "--tables/--no-tables",
+                                help="Keep every run's Q tables on this machine (each "
+                                     "cell's run/tables.npz); --no-tables keeps only the "
+                                     "compact results, which the tables, figures and "
+                                     "evaluate need."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
-    """Train and test every cell of a parameter grid; write DIR/sweep.csv (one row per cell)."""
+    """Train and test every run of every cell of a parameter grid; write DIR/sweep.csv (one
+    row per cell). A rerun of the same command trains only the runs not finished yet."""
     import os
 
     from .errors import MinibotsError
-    from .sweep import describe, load_sweep, run_sweep
+    from .sweep import describe, load_sweep
+    from .sweep_runs import run_sweep
 
     try:
         if workers < 0:
@@ -297,15 +325,17 @@ def sweep(
         with _Bar("sweep", quiet, "runs") as progress:
             report = run_sweep(spec, out, workers or os.cpu_count() or 1, scheduler,
                                progress=None if progress is None else
-                               lambda cell, done, total: progress(done, total, cell))
+                               lambda cell, done, total: progress(done, total, cell),
+                               keep_tables=tables)
     except MinibotsError as exc:
         _fail(str(exc))
     except KeyboardInterrupt:
-        typer.echo(f"interrupted; complete cells are kept in {out}: rerun the same command "
-                   f"to resume", err=True)
+        typer.echo(f"interrupted; finished runs are kept in {out}: rerun the same command "
+                   f"to train the others", err=True)
         raise typer.Exit(130)
-    typer.echo(f"{len(report.done)} cells computed, {len(report.skipped)} already complete, "
-               f"{len(report.failed)} failed; wrote {out / 'sweep.csv'}")
+    typer.echo(f"{report.runs_trained} runs trained; {len(report.done)} cells completed now, "
+               f"{len(report.skipped)} were complete, {len(report.failed)} failed; wrote "
+               f"{out / 'sweep.csv'}")
     for cell, error in report.failed.items():
         typer.echo(f"failed: cell {cell}: {error}", err=True)
     if report.failed:

@@ -140,12 +140,13 @@ def summary(result: TrainResult, status: str = "complete") -> dict:
         "runs": runs,
         "aggregate": aggregate,
         "train_seconds": result.train_seconds,
-        "episodes_per_second": result.episodes_done * c.train.runs / seconds,
+        "episodes_per_second": result.episodes_done * len(result.runs) / seconds,
         "robot_steps_per_second": result.robot_steps / seconds,
         "robot_steps": result.robot_steps,
         "numba_threads": _numba_threads(),
         "versions": versions(),
         "git_revision": git_revision(),
+        "tables": result.q is not None,
     }
 
 
@@ -156,13 +157,16 @@ def _numba_threads() -> int:
 
 
 def _write_results(where: Path, result: TrainResult) -> dict:
-    """tables.npz, curve.csv, then summary.json of a finished training; returns the summary."""
+    """tables.npz (unless result.q is None: a sweep cell assembled from compact results
+    whose tables are gone), curve.csv, then summary.json of a finished training; returns
+    the summary."""
     q = result.q
-    arrays = {"q": q[..., 0, :]} if q.shape[3] == 1 else {"q_a": q[..., 0, :],
-                                                          "q_b": q[..., 1, :]}
-    # Uncompressed: trained Q values deflate by only ~30 %, at ~0.1 s per MB.
-    with atomic_file(where / "tables.npz") as tmp, open(tmp, "wb") as fh:
-        np.savez(fh, **arrays)
+    if q is not None:
+        arrays = {"q": q[..., 0, :]} if q.shape[3] == 1 else {"q_a": q[..., 0, :],
+                                                              "q_b": q[..., 1, :]}
+        # Uncompressed: trained Q values deflate by only ~30 %, at ~0.1 s per MB.
+        with atomic_file(where / "tables.npz") as tmp, open(tmp, "wb") as fh:
+            np.savez(fh, **arrays)
     with atomic_file(where / "curve.csv") as tmp, open(tmp, "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=CURVE_COLUMNS)
         writer.writeheader()
@@ -210,7 +214,8 @@ def write_checkpoint(out: Path, result: TrainResult) -> None:
 
     out = Path(out)
     with atomic_file(out / CHECKPOINT) as tmp, open(tmp, "wb") as fh:
-        np.savez(fh, q=result.q, rng=result.rng, curve_rng=result.curve_rng,
+        np.savez(fh, runs=np.array(result.runs), q=result.q, rng=result.rng,
+                 curve_rng=result.curve_rng,
                  counters=result.counters, episodes_done=result.episodes_done,
                  train_seconds=result.train_seconds, curve=json.dumps(result.curve),
                  kernels=SOURCE_KEY, minibots=__version__, format_version=FORMAT_VERSION)
@@ -256,12 +261,13 @@ def load_checkpoint(out: Path) -> TrainResult:
     from .world import build_world_for
 
     world = build_world_for(config)
-    shape = (config.train.runs, world.cell.shape[0], world.n_states,
+    runs = [int(r) for r in saved["runs"]]
+    shape = (len(runs), world.cell.shape[0], world.n_states,
              1 if config.algorithm == "single" else 2, 8)
-    if saved["q"].shape != shape or saved["rng"].shape != (config.train.runs, 4):
+    if saved["q"].shape != shape or saved["rng"].shape != (len(runs), 4):
         raise MinibotsError(f"{path}: tables of shape {saved['q'].shape}, expected {shape} "
                             f"for {out / 'config.yaml'}")
-    return TrainResult(config=config, q=saved["q"], rng=saved["rng"],
+    return TrainResult(config=config, runs=runs, q=saved["q"], rng=saved["rng"],
                        curve_rng=saved["curve_rng"], counters=saved["counters"],
                        curve=json.loads(str(saved["curve"])),
                        episodes_done=int(saved["episodes_done"]),

@@ -16,11 +16,14 @@ def run_seed(seed: int, run: int, purpose: int = TRAIN) -> int:
     return int(seq.generate_state(1, np.uint64)[0])
 
 
-def states(seed: int, runs: int, purpose: int = TRAIN) -> np.ndarray:
-    """xoshiro256** states, shape (runs, 4) uint64, one independent stream per run."""
-    out = np.empty((runs, 4), np.uint64)
-    for r in range(runs):
-        out[r] = np.random.SeedSequence(run_seed(seed, r, purpose)).generate_state(4, np.uint64)
+def states(seed: int, runs, purpose: int = TRAIN) -> np.ndarray:
+    """xoshiro256** states, one independent stream per run: of runs 0 .. runs - 1 for an
+    integer ``runs``, else of the run indices it lists (a stream depends only on its run's
+    index, so a run trained alone or among others draws the same numbers)."""
+    indices = range(runs) if isinstance(runs, (int, np.integer)) else list(runs)
+    out = np.empty((len(indices), 4), np.uint64)
+    for k, r in enumerate(indices):
+        out[k] = np.random.SeedSequence(run_seed(seed, r, purpose)).generate_state(4, np.uint64)
     return out
 
 

@@ -42,6 +42,7 @@ class TrainResult:
     """Tables, generator states, learning curve and test statistics of every run."""
 
     config: Config
+    runs: list[int]                    # the run indices trained (of 0 .. train.runs - 1)
     q: np.ndarray                      # (runs, robots, states, tables, actions)
     rng: np.ndarray                    # (runs, 4) uint64: training streams, as advanced
     curve_rng: np.ndarray              # (runs, 4) uint64: learning-curve test streams
@@ -57,14 +58,15 @@ class TrainResult:
         return int(self.counters[:, 0].sum())
 
 
-def stats_to_rows(stats: np.ndarray) -> list[dict]:
-    """Per-run rates (fractions) and path lengths from evaluate_runs' raw counts."""
+def stats_to_rows(stats: np.ndarray, runs: list[int] | None = None) -> list[dict]:
+    """Per-run rates (fractions) and path lengths from evaluate_runs' raw counts; rows are
+    numbered by ``runs`` (the run indices of the stats' rows; default 0, 1, ...)."""
     rows = []
-    for r, s in enumerate(stats):
+    for k, s in enumerate(stats):
         col = dict(zip(STAT_COLUMNS, s))
         n, wins = col["episodes"], col["success"]
         row = {
-            "run": r,
+            "run": k if runs is None else runs[k],
             "success_rate": wins / n,
             "no_failure_rate": col["no_failure"] / n,
             "truncation_rate": col["truncated"] / n,
@@ -78,13 +80,14 @@ def stats_to_rows(stats: np.ndarray) -> list[dict]:
 
 
 def evaluate_tables(q: np.ndarray, world: World, rules: Rules, episodes: int,
-                    rng: np.ndarray) -> list[dict]:
-    """Greedy test of every run's tables on ``episodes`` episodes drawn from ``rng``."""
+                    rng: np.ndarray, runs: list[int] | None = None) -> list[dict]:
+    """Greedy test of every run's tables on ``episodes`` episodes drawn from ``rng``; rows
+    numbered by ``runs`` as in stats_to_rows."""
     stats = np.zeros((q.shape[0], len(STAT_COLUMNS)))
     evaluate_runs(q, rng, world, rules, episodes, stats)
     if stats[:, STAT_COLUMNS.index("start_failed")].any():
         raise MinibotsError("could not draw start positions satisfying scenario.starts")
-    return stats_to_rows(stats)
+    return stats_to_rows(stats, runs)
 
 
 def add_curve_points(result: "TrainResult", rows: list[dict], episode: int,
@@ -113,15 +116,35 @@ def _allocate_tables(shape: tuple[int, ...]) -> np.ndarray:
                             f"can allocate: lower train.runs or scenario.board_cm") from None
 
 
-def start_state(config: Config) -> TrainResult:
-    """Zeroed tables and fresh generator states: episode 0 of every run."""
+def run_indices(config: Config, runs: list[int] | None = None) -> list[int]:
+    """The run indices to train: all of the config's by default, else ``runs`` checked to
+    be distinct indices below train.runs (in increasing order)."""
+    if runs is None:
+        return list(range(config.train.runs))
+    chosen = sorted(set(int(r) for r in runs))
+    if not chosen or chosen[0] < 0 or chosen[-1] >= config.train.runs:
+        raise MinibotsError(f"--runs {','.join(map(str, runs))}: expected run indices from 0 "
+                            f"to {config.train.runs - 1} (train.runs = {config.train.runs})")
+    if chosen != list(range(config.train.runs)) and config.motion.model != "grid":
+        raise MinibotsError(f"--runs: a subset of runs needs motion.model grid (under "
+                            f"{config.motion.model} the runs of a training share the motion "
+                            f"model's streams)")
+    return chosen
+
+
+def start_state(config: Config, runs: list[int] | None = None) -> TrainResult:
+    """Zeroed tables and fresh generator states: episode 0 of every run, or of the runs
+    listed (each with the streams it has among all of the config's runs)."""
     world = build_world_for(config)
     t = config.train
+    indices = run_indices(config, runs)
     tables = 1 if config.algorithm == "single" else 2
-    q = _allocate_tables((t.runs, world.cell.shape[0], world.n_states, tables, N_ACTIONS))
-    return TrainResult(config=config, q=q, rng=seeding.states(t.seed, t.runs, seeding.TRAIN),
-                       curve_rng=seeding.states(t.seed, t.runs, seeding.CURVE),
-                       counters=np.zeros((t.runs, 3), np.int64))
+    q = _allocate_tables((len(indices), world.cell.shape[0], world.n_states, tables,
+                          N_ACTIONS))
+    return TrainResult(config=config, runs=indices, q=q,
+                       rng=seeding.states(t.seed, indices, seeding.TRAIN),
+                       curve_rng=seeding.states(t.seed, indices, seeding.CURVE),
+                       counters=np.zeros((len(indices), 3), np.int64))
 
 
 def _ready_kernels(q: np.ndarray, rng: np.ndarray, world: World, rules: Rules,
@@ -156,8 +179,10 @@ def _stop_requests() -> Iterator[Callable[[], bool]]:
 
 def train(config: Config, progress: Callable[[Progress], None] | None = None,
           chunk_seconds: float = 0.5, resume: TrainResult | None = None,
-          checkpoint: Callable[[TrainResult], None] | None = None) -> TrainResult:
-    """Train ``config.train.runs`` independent runs (or continue ``resume``).
+          checkpoint: Callable[[TrainResult], None] | None = None,
+          runs: list[int] | None = None) -> TrainResult:
+    """Train ``config.train.runs`` independent runs, or only those of index ``runs`` (each
+    with the results it has among all), or continue ``resume``.
 
     Ctrl-C / SIGTERM stop after the current chunk with ``interrupted`` set. ``checkpoint``
     is called with the state every ``train.checkpoint_every_s`` seconds and on such a
@@ -168,10 +193,11 @@ def train(config: Config, progress: Callable[[Progress], None] | None = None,
     if config.motion.model != "grid":
         from .motion.training import train_motion
 
+        run_indices(config, runs)   # a subset of runs is refused
         return train_motion(config, progress, resume, checkpoint)
     world, rules = build_world_for(config), build_rules(config)
     t = config.train
-    result = resume if resume is not None else start_state(config)
+    result = resume if resume is not None else start_state(config, runs)
     result.interrupted = False
     q, rng, counters = result.q, result.rng, result.counters
     stops = curve_episodes(t.episodes, config.eval.curve_points)
@@ -197,13 +223,13 @@ def train(config: Config, progress: Callable[[Progress], None] | None = None,
             if done in stops:
                 add_curve_points(result, evaluate_tables(q, world, rules,
                                                          config.eval.curve_episodes,
-                                                         result.curve_rng),
+                                                         result.curve_rng, result.runs),
                                  done, epsilon_at(rules, done - 1))
             result.episodes_done = done
             result.train_seconds = time.perf_counter() - start
             if progress:
                 progress(Progress(done, t.episodes, result.train_seconds, result.robot_steps,
-                                  wins / (episodes * t.runs)))
+                                  wins / (episodes * len(result.runs))))
             result.interrupted = stop_requested() and done < t.episodes
             every = t.checkpoint_every_s
             if checkpoint and (result.interrupted or (
@@ -214,5 +240,6 @@ def train(config: Config, progress: Callable[[Progress], None] | None = None,
                 return result
     test_seed = t.seed if config.eval.seed is None else config.eval.seed
     result.test = evaluate_tables(q, world, rules, config.eval.episodes,
-                                  seeding.states(test_seed, t.runs, seeding.TEST))
+                                  seeding.states(test_seed, result.runs, seeding.TEST),
+                                  result.runs)
     return result

@@ -10,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -97,7 +98,7 @@ def test_local_sweep_resume_and_rows_equal_evaluate(tmp_path):
     first = run_cli(*["sweep", "--config", str(path), "--out", str(out), "--workers", "2",
                      "--quiet"])
     assert first.returncode == 0, first.stderr
-    assert "2 cells computed, 0 already complete, 0 failed" in first.stdout
+    assert "4 runs trained; 2 cells completed now, 0 were complete, 0 failed" in first.stdout
     table = rows(out)
     assert [r["cell"] for r in table] == ["reward.k=0.5,reward.c=2", "reward.k=1,reward.c=2"]
     assert [(r["reward.k"], r["k"], r["c"]) for r in table] == [("0.5", "0.5", "2.0"),
@@ -113,7 +114,7 @@ def test_local_sweep_resume_and_rows_equal_evaluate(tmp_path):
         assert again[key] == table[0][key]
     before = (out / "sweep.csv").read_text()
     second = run_cli(*["sweep", "--config", str(path), "--out", str(out), "--quiet"])
-    assert "0 cells computed, 2 already complete" in second.stdout
+    assert "0 runs trained; 0 cells completed now, 2 were complete" in second.stdout
     assert (out / "sweep.csv").read_text() == before
 
 
@@ -122,13 +123,13 @@ def test_a_cell_failing_while_it_runs_is_reported_and_the_others_finish(tmp_path
     """A task that fails (its worker lost, say) gets error.txt; the other cells finish."""
     from typer.testing import CliRunner
 
-    from minibots import sweep as sw
+    from minibots import sweep_runs as sw
     from minibots.cli import app
 
     def local(tasks, workers):   # in this process: cell reward.k=5 loses its worker
-        for cell, data in tasks:
-            yield (sw.CellResult(cell.id, error="worker lost") if cell.keys["reward.k"] == 5
-                   else sw.run_cell(cell.id, data, os.cpu_count()))
+        for cell, data, runs in tasks:
+            yield (sw.RunsResult(cell.id, runs, error="worker lost")
+                   if cell.keys["reward.k"] == 5 else sw.run_task(cell.id, data, runs))
 
     monkeypatch.setattr(sw, "_local", local)
     path = write_sweep(tmp_path / "s.yaml", grid={"reward.k": [1, 5]})
@@ -136,7 +137,7 @@ def test_a_cell_failing_while_it_runs_is_reported_and_the_others_finish(tmp_path
     result = CliRunner().invoke(app, ["sweep", "--config", str(path), "--out", str(out),
                                       "--quiet"])
     assert result.exit_code == 1, result.output
-    assert "1 cells computed, 0 already complete, 1 failed" in result.stdout
+    assert "2 runs trained; 1 cells completed now, 0 were complete, 1 failed" in result.stdout
     assert "failed: cell reward.k=5: worker lost" in result.stderr
     assert [r["cell"] for r in rows(out)] == ["reward.k=1"]
     assert (out / "cells" / "reward.k=5" / "error.txt").read_text() == "worker lost\n"
@@ -151,34 +152,69 @@ def test_changed_sweep_refuses_the_old_directory(tmp_path):
     assert result.returncode == 2 and "pass a new --out" in result.stderr
 
 
-def test_killed_sweep_restarted_has_every_cell_once(tmp_path):
-    """kill -9 the sweep (and its workers) while cells run; the same command finishes it."""
-    grid = {"reward.c": [0.25, 0.5, 1, 2, 3, 5]}
-    slow = {**TINY, "train.episodes": 4000}
-    path = write_sweep(tmp_path / "s.yaml", grid=grid, set=slow)
-    out = tmp_path / "out"
-    cmd = [minibots_exe(), "sweep", "--config", str(path), "--out", str(out), "--workers", "1",
-                      "--quiet"]
+def _kill_mid_sweep(cmd, out, runs_at_least):
+    """Start a sweep, kill -9 it (and its workers) once ``runs_at_least`` runs are done;
+    returns the runs done then."""
     proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 120
-    while time.time() < deadline and len(list(out.glob("cells/*/row.json"))) < 2:
+    deadline = time.time() + 180
+    while time.time() < deadline and len(finished_runs(out)) < runs_at_least:
         time.sleep(0.05)
-    os.killpg(proc.pid, signal.SIGKILL)     # the sweep and its worker process
+    os.killpg(proc.pid, signal.SIGKILL)     # the sweep and its worker processes
     proc.wait()
-    done_before = len(list(out.glob("cells/*/row.json")))
-    assert 2 <= done_before < len(grid["reward.c"])
+    return finished_runs(out)
+
+
+def finished_runs(out):
+    return sorted(str(p.relative_to(out)) for p in out.glob("cells/*/runs/run-*.json"))
+
+
+def _resumes_with_only_the_missing_runs(tmp_path, extra_args):
+    """kill -9 a sweep while its runs train; the same command trains only the runs that
+    had not finished, and gives the CSV of an uninterrupted sweep."""
+    grid = {"reward.c": [0.25, 0.5, 1]}
+    slow = {**TINY, "train.runs": 3, "train.episodes": 4000}
+    path = write_sweep(tmp_path / "s.yaml", grid=grid, set=slow)
+    out = tmp_path / "out"
+    cmd = [minibots_exe(), "sweep", "--config", str(path), "--out", str(out), "--quiet",
+           *extra_args]
+    before = _kill_mid_sweep(cmd, out, 2)
+    assert 2 <= len(before) < 9
+    stamps = {run: (out / run).stat().st_mtime_ns for run in before}
     finish = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert finish.returncode == 0, finish.stderr
-    assert "already complete" in finish.stdout
-    table = rows(out)
-    assert sorted(r["cell"] for r in table) == sorted(cell_id({"reward.c": c})
-                                                      for c in grid["reward.c"])
+    assert f"{9 - len(before)} runs trained" in finish.stdout
+    assert {run: (out / run).stat().st_mtime_ns for run in before} == stamps   # not redone
+    assert len(finished_runs(out)) == 9
+    assert sorted(r["cell"] for r in rows(out)) == sorted(cell_id({"reward.c": c})
+                                                          for c in grid["reward.c"])
     assert not [p for p in out.rglob(".*")]   # no temporary leftovers
     reference = tmp_path / "reference"
     run_cli(*["sweep", "--config", str(path), "--out", str(reference), "--quiet"])
-    assert (out / "sweep.csv").read_text() == (reference / "sweep.csv").read_text().replace(
-        str(reference), str(out))
+    assert (out / "sweep.csv").read_text() == (reference / "sweep.csv").read_text()
+
+
+def test_killed_local_sweep_trains_only_the_missing_runs(tmp_path):
+    _resumes_with_only_the_missing_runs(tmp_path, ["--workers", "1"])
+
+
+def test_runs_grouped_differently_give_identical_results(tmp_path):
+    """Runs 0-2 trained together, alone, or as 0 and 1-2: the same tables, test rows and
+    learning-curve rows, run by run."""
+    from minibots.config import from_dict, to_dict
+    from minibots.train import train
+
+    config = load_sweep(write_sweep(tmp_path / "s.yaml", grid={"reward.k": [1]})).cells[0].config
+    config = from_dict({**to_dict(config), "train": {**to_dict(config)["train"], "runs": 3}})
+    together = train(config)
+    for groups in ([[0], [1], [2]], [[0], [1, 2]]):
+        parts = [train(config, runs=g) for g in groups]
+        for part in parts:
+            for k, run in enumerate(part.runs):
+                assert np.array_equal(part.q[k], together.q[run])
+                assert part.test[k] == together.test[run]
+                assert ([row for row in part.curve if row["run"] == run]
+                        == [row for row in together.curve if row["run"] == run])
 
 
 @pytest.fixture
@@ -226,9 +262,13 @@ def test_dask_cluster_gives_the_local_sweep_csv(tmp_path, dask_cluster):
     result = run_cli(*["sweep", "--config", str(path), "--out", str(remote), "--scheduler",
                       dask_cluster, "--quiet"])
     assert result.returncode == 0, result.stderr
-    assert "4 cells computed" in result.stdout
+    assert "8 runs trained; 4 cells completed now" in result.stdout
     assert (local / "sweep.csv").read_text() == (remote / "sweep.csv").read_text()
     assert len(rows(remote)) == 4
+
+
+def test_killed_dask_sweep_trains_only_the_missing_runs(tmp_path, dask_cluster):
+    _resumes_with_only_the_missing_runs(tmp_path, ["--scheduler", dask_cluster])
 
 
 def test_unreachable_scheduler_is_a_clear_error(tmp_path):
@@ -254,7 +294,9 @@ def test_killing_the_sweep_alone_kills_its_workers(tmp_path):
     assert len(workers) == 2, "the sweep's workers never started"
     proc.kill()
     proc.wait()
-    time.sleep(1.0)
+    deadline = time.time() + 10    # the kernel delivers the death signal at once; a
+    while time.time() < deadline and [p for p in workers if p.exists() and _state(p) != "Z"]:
+        time.sleep(0.1)            # loaded machine may take a moment to reap
     assert not [p for p in workers if p.exists() and _state(p) != "Z"]
 
 

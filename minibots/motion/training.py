@@ -100,6 +100,7 @@ def train_motion(config: Config, progress: Callable | None = None,
                 return result
     test_seed = t.seed if config.eval.seed is None else config.eval.seed
     result.test = lockstep.evaluate_motion(q, config, model, config.eval.episodes,
-                                           seeding.states(test_seed, t.runs, seeding.TEST),
+                                           seeding.states(test_seed, result.runs,
+                                                          seeding.TEST),
                                            test_seed)
     return result
