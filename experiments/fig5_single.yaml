@@ -12,7 +12,7 @@ profiles:
   quick:
     set: {train.episodes: 100000, train.epsilon.every: 10}
   paper:
-    set: {train.episodes: 25000000, train.epsilon.every: 2500}
+    set: {train.episodes: 25000000, train.epsilon.every: 2500, eval.curve_points: 50}
     when:
       - match: {algorithm: single}
         set: {train.episodes: 5000000, train.epsilon.every: 500}

@@ -1,23 +1,33 @@
 #!/usr/bin/env bash
 # Regenerate every quick-profile result in experiments/results/ (make reproduce).
-# Sweeps go to runs/experiments/ (not committed) and resume if interrupted; PROFILE=paper
-# runs the paper's budgets instead (hours; results then go to runs/experiments-paper/).
+# Sweeps go to runs/experiments/ (not committed) and resume if interrupted. PROFILE=paper
+# runs the paper's budgets instead (many hours): its sweeps are the committed results,
+# experiments/results/paper/<sweep>/ (compact results; the Q tables stay on the machine),
+# and a rerun trains only the runs whose compact result is not there yet.
+# SWEEPS_ONLY=1 trains and stops before the tables and figures.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 MB=${MINIBOTS:-.venv/bin/minibots}
 PROFILE=${PROFILE:-quick}
-RUNS=runs/experiments$([ "$PROFILE" = quick ] || echo "-$PROFILE")
-OUT=$([ "$PROFILE" = quick ] && echo experiments/results || echo "$RUNS/results")
+if [ "$PROFILE" = paper ]; then
+  RUNS=experiments/results/paper OUT=experiments/results/paper
+  SWEEPS=(table2 fig5_single table2_unparked fig7_kc)
+else
+  RUNS=runs/experiments$([ "$PROFILE" = quick ] || echo "-$PROFILE")
+  OUT=$([ "$PROFILE" = quick ] && echo experiments/results || echo "$RUNS/results")
+  SWEEPS=(table2 fig7_kc fig5_single readings)
+fi
 mkdir -p "$OUT"
 cell() { echo "$RUNS/$1/cells/$2/run"; }
 
-for sweep in table2 fig7_kc fig5_single readings; do
+for sweep in "${SWEEPS[@]}"; do
   echo "== $sweep ($PROFILE)"
   start=$SECONDS
   "$MB" sweep --config "experiments/$sweep.yaml" --out "$RUNS/$sweep" --profile "$PROFILE" \
     --quiet
   echo "   $sweep: $((SECONDS - start)) s"
 done
+[ "${SWEEPS_ONLY:-0}" = 1 ] && exit 0
 
 # Table 2 (both readings of success and path) and the failure breakdown.
 t2=()
