@@ -270,7 +270,7 @@ def evaluate(
                                             ev.PER_RUN_COLUMNS))
         if markdown is not None:
             write_file(markdown, ev.report(rows, metrics, markdown=True))
-        recorded = [ev.write_recording(r) for r in results] if record else []
+        recorded = [ev.write_recording(r) for r in results if r.recording is not None]
     except MinibotsError as exc:
         _fail(str(exc))
     except KeyboardInterrupt:  # every file is written whole or not at all

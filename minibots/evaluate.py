@@ -188,17 +188,20 @@ def load_run(path: str | Path) -> LoadedRun:
         raise MinibotsError(f"run directory {path} does not exist")
     if not path.is_dir():
         raise MinibotsError(f"run directory {path} is not a directory")
+    summary = _load_summary(path / "summary.json") if (path / "summary.json").is_file() else {}
+    compact = summary.get("tables") is False   # a sweep cell assembled from compact results
     for name in REQUIRED_FILES:
+        if compact and name == "tables.npz":
+            continue
         if not (path / name).is_file():
             raise MinibotsError(f"{path / name} is missing: {path} is not a complete run "
                                 f"directory (expected {', '.join(REQUIRED_FILES)})")
-    summary = _load_summary(path / "summary.json")
     config = _load_config(path / "config.yaml")
     try:
         world = build_world_for(config)
     except MinibotsError as exc:
         raise MinibotsError(f"{path / 'config.yaml'}: {exc}") from None
-    q = _load_tables(path / "tables.npz", config, world.n_states)
+    q = None if compact else _load_tables(path / "tables.npz", config, world.n_states)
     return LoadedRun(path=path, config=config, q=q, summary=summary)
 
 
@@ -241,8 +244,10 @@ def evaluate_run(run: LoadedRun, episodes: int, seed: int | None = None,
     if record < 0:
         raise MinibotsError(f"--record = {record}: expected an integer >= 0")
     config = run.config
-    world, rules = build_world_for(config), build_rules(config)
     master = master_test_seed(config, seed)
+    if run.q is None:
+        return _stored_test(run, episodes, master, motion)
+    world, rules = build_world_for(config), build_rules(config)
     runs = run.q.shape[0]
     rng = seeding.states(master, runs, seeding.TEST)
     if motion != "grid":
@@ -268,6 +273,21 @@ def evaluate_run(run: LoadedRun, episodes: int, seed: int | None = None,
                                 "the kernels); pass --record 0 to skip recording")
     return Evaluation(run=run, seed=master, episodes=episodes, rows=rows,
                       recording=recording)
+
+
+def _stored_test(run: LoadedRun, episodes: int, master: int, motion: str) -> Evaluation:
+    """The final test a directory without tables (compact results) recorded, when it is
+    the test asked for; else why it cannot be run, and how to get the tables back."""
+    stored = run.summary["test_episodes"], master_test_seed(run.config)
+    if motion != "grid" or (episodes, master) != stored:
+        raise MinibotsError(
+            f"{run.path} holds compact results without Q tables: it can report only its "
+            f"own final test (--episodes {stored[0]}, --seed {stored[1]}, grid motion); "
+            f"train a run's tables again with minibots train --config "
+            f"{run.path / 'config.yaml'} --runs R --out DIR")
+    rows = [{k: (math.nan if v is None else v) for k, v in row.items() if k != "train_seed"}
+            for row in run.summary["runs"]]
+    return Evaluation(run=run, seed=master, episodes=episodes, rows=rows)
 
 
 # ---------------------------------------------------------------- aggregation
@@ -563,6 +583,8 @@ def check_request(run_dirs: list[Path], episodes: int = 1000, seed: int | None =
         run = load_run(d)
         motion_config(run.config, overrides)
         recording = run.path / recording_file(motion)
+        if run.q is None:    # compact results: tested and recorded already, nothing written
+            continue
         if record and not os.access(run.path, os.W_OK):
             raise MinibotsError(f"cannot write {recording}: {run.path} is not writable "
                                 f"(pass --record 0 to skip recording)")

@@ -319,3 +319,34 @@ def _cmdline(proc_dir: Path) -> bytes:
         return (proc_dir / "cmdline").read_bytes()
     except OSError:
         return b""
+
+
+def test_compact_results_alone_give_evaluate_and_the_figures(tmp_path):
+    """A sweep without tables (--no-tables): every cell's run directory is assembled from
+    compact results; evaluate reports their final test (the sweep's row), refuses another
+    test in one line, and the figures are drawn from them."""
+    path = write_sweep(tmp_path / "s.yaml", grid={"reward.k": [1]})
+    out = tmp_path / "out"
+    assert run_cli(*["sweep", "--config", str(path), "--out", str(out), "--quiet",
+                     "--no-tables"]).returncode == 0
+    cell = out / "cells" / "reward.k=1" / "run"
+    assert not (cell / "tables.npz").exists() and not list(out.rglob("*.tables.npy"))
+    runs = sorted(p.name for p in (cell.parent / "runs").iterdir())
+    assert runs == ["run-000.json", "run-000.npz", "run-001.json", "run-001.npz"]
+    assert max((cell.parent / "runs" / r).stat().st_size for r in runs) < 100_000
+    table = tmp_path / "t2.csv"
+    again = run_cli(*["evaluate", "--run", str(cell), "--episodes", "20", "--out", str(table)])
+    assert again.returncode == 0, again.stderr
+    with open(table) as fh:
+        row = next(csv.DictReader(fh))
+    for key in ("success_rate_mean", "no_failure_rate_mean", "path_steps_mean", "runs"):
+        assert row[key] == rows(out)[0][key]
+    other = run_cli(*["evaluate", "--run", str(cell), "--episodes", "30", "--out",
+                      str(tmp_path / "t3.csv")])
+    assert other.returncode == 2 and "compact results without Q tables" in other.stderr
+    assert other.stderr.count("\n") == 1 and not (tmp_path / "t3.csv").exists()
+    for figure in (["curves", str(cell)], ["trajectories", str(cell)],
+                   ["neighbours", str(cell)]):
+        done = run_cli(*["plot", *figure, "--out", str(tmp_path / f"{figure[0]}.png")])
+        assert done.returncode == 0, done.stderr
+        assert (tmp_path / f"{figure[0]}.png").stat().st_size > 10_000
