@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help install demo test test-all bench reproduce defaults clean
+.PHONY: help install demo test test-all bench reproduce reproduce-check defaults clean
 
 help:  ## Show this help
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*## "}; {printf "  make %-10s %s\n", $$1, $$2}'
@@ -32,6 +32,9 @@ test-all: $(STAMP)  ## Run every test, the slow reproduction checks included
 
 bench: $(STAMP)  ## Throughput: training (scenario f, 20 runs x 2,000,000 episodes; surrogate 5,000) and physics (1,000 robots)
 	$(BIN)/minibots bench --surrogate-episodes 5000 --physics-robots 1000
+
+reproduce-check: $(STAMP)  ## Retrain one committed paper-budget run from its seed and compare it bit for bit (a few minutes)
+	$(BIN)/pytest -q -m reproduce_check
 
 reproduce: $(STAMP)  ## Regenerate experiments/results (quick profiles; PROFILE=paper for the paper's budgets)
 	bash experiments/reproduce.sh

@@ -23,3 +23,39 @@ def test_quick_config_solves_its_scenario(name, least):
     rates = [row["success_rate"] for row in result.test]
     assert len(rates) == 20
     assert np.mean(rates) >= least
+
+
+PAPER = Path(__file__).resolve().parents[1] / "experiments" / "results" / "paper"
+
+
+def committed_run(sweep: str, cell: str, run: int) -> Path:
+    path = PAPER / sweep / "cells" / cell / "runs" / f"run-{run:03d}.json"
+    if not path.is_file():
+        pytest.skip(f"{path} is not committed yet")
+    return path
+
+
+@pytest.mark.slow
+@pytest.mark.reproduce_check
+def test_committed_paper_run_is_retrained_bit_for_bit():
+    """Retrain run 0 of the committed paper-budget cell (scenario a, double Q) from its
+    config and seed: the same final test, learning curve, robot-steps and recorded test
+    episodes as committed, so the committed results come from the committed code."""
+    import json
+
+    from minibots import compact
+
+    path = committed_run("table2", "algorithm=double,scenario=a", 0)
+    cell = path.parents[1]
+    want = json.loads(path.read_text())
+    config = load_config(cell / "config.yaml")
+    assert compact.config_sha256(config) == want["config_sha256"]
+    result = train(config, runs=[0])
+    got = compact.documents(result)[0]
+    for key in ("run", "train_seed", "test_seed", "run_test_seed", "episodes", "robot_steps",
+                "test", "curve"):
+        assert got[key] == want[key], key
+    recording = compact.record_test(result)
+    with np.load(path.with_suffix(".npz")) as saved:
+        for field in compact.RECORDING_FIELDS:
+            assert np.array_equal(getattr(recording, field), saved[field]), field
