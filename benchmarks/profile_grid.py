@@ -43,7 +43,7 @@ def run_kernel(out: Path, episodes: int, every: int) -> None:
 
     from minibots.bench import _config
     from minibots.kernels import learning
-    from minibots.train import start_state
+    from minibots.training import start_state
     from minibots.world import build_rules, build_world_for
 
     cfg = _config("f", "double", 1, max(episodes, 10), every)

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Iterator
 
 from .config import Config, from_dict
-from .train import TrainResult, train
+from .training import TrainResult, train
 
 
 def _config(scenario: str, algorithm: str, runs: int, episodes: int, every: int,

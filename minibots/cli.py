@@ -80,8 +80,8 @@ def train(
     from .config import load_config
     from .errors import MinibotsError
     from .report import result_table
-    from .train import start_state
-    from .train import train as run_training
+    from .training import start_state
+    from .training import train as run_training
 
     try:
         _set_threads(threads)

@@ -30,7 +30,7 @@ from . import __version__, seeding
 from .atomic import write_file
 from .config import Config, dump_yaml
 from .errors import MinibotsError
-from .train import TrainResult
+from .training import TrainResult
 
 FORMAT_VERSION = 1
 RECORDED = 10   # test episodes per run whose full paths are kept

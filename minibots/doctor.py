@@ -68,7 +68,7 @@ def report(warm: bool = False) -> Iterator[str]:
 
 def _tiny_training() -> None:
     from .config import from_dict
-    from .train import train
+    from .training import train
 
     train(from_dict({"scenario": "single", "train": {"runs": 1, "episodes": 2},
                      "eval": {"episodes": 1, "curve_points": 0}}))

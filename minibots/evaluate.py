@@ -236,7 +236,7 @@ def evaluate_run(run: LoadedRun, episodes: int, seed: int | None = None,
     ``motion`` surrogate / ode tests under that motion model (run.config's robot: and
     motion: sections; no recording), ``progress(done, total)`` after every decision."""
     from .kernels.learning import STAT_COLUMNS
-    from .train import evaluate_tables
+    from .training.grid import evaluate_tables
     from .world import build_rules, build_world_for
 
     if episodes < 1:

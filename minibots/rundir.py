@@ -35,7 +35,7 @@ from .atomic import (atomic_dir, atomic_file, check_not_working_dir, check_writa
 from .config import Config, dump_yaml, load_config
 from .errors import MinibotsError
 from .sweep import SWEEP_FILE
-from .train import TrainResult
+from .training import TrainResult
 
 FORMAT_VERSION = 1
 CURVE_COLUMNS = ("run", "episode", "epsilon", "success_rate", "path_length_cm",

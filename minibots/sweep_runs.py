@@ -60,7 +60,7 @@ def run_task(cell_id: str, config_data: dict, runs: list[int] | None,
     """
     import numba
 
-    from .train import train
+    from .training import train
 
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
     try:
@@ -124,7 +124,7 @@ def assemble_cell(out: Path, cell: Cell, docs: dict[int, dict]) -> dict:
     row.json; returns the row."""
     from .evaluate import Evaluation, LoadedRun, master_test_seed, table_row, write_recording
     from .rundir import load_summary, write_run
-    from .train import TrainResult
+    from .training import TrainResult
 
     where = cell_dir(out, cell)
     runs = sorted(docs)

@@ -390,5 +390,8 @@ def test_bench_prints_throughput_on_a_tiny_budget():
     lines = proc.stdout.splitlines()
     assert "all cores" in lines[2] and "one thread" in lines[3]
     assert all("episodes/s" in l and "M robot-steps/s" in l for l in lines[2:4])
-    assert "peak resident memory" in lines[4]
+    # the C++ reference on the one-thread work: a ratio, or why it was skipped
+    assert lines[4].startswith("  reference : ")
+    assert "ratio reference/minibots training time = " in lines[4] or "skipped" in lines[4]
+    assert "peak resident memory" in lines[5]
     assert_clean_error(run_cli("bench", "--runs", "0"), "train.runs", "0")

@@ -413,7 +413,7 @@ def test_inline_scenario_must_name_goals_and_starts():
 def test_oversized_board_and_tables_are_clear_errors():
     with pytest.raises(ConfigError, match="scenario.board_cm = 100000"):
         load_config(None, ["scenario.board_cm=100000"])
-    from minibots.train import train
+    from minibots.training import train
 
     with pytest.raises(MinibotsError, match="lower train.runs"):
         train(load_config(None, ["train.runs=100000000", "train.episodes=1"]))

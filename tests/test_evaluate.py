@@ -20,7 +20,7 @@ from minibots.config import builtin_scenarios, from_dict
 from minibots.kernels.grid import N_ACTIONS
 from minibots.kernels.learning import STAT_COLUMNS, evaluate_runs
 from minibots.rundir import write_run
-from minibots.train import start_state, train
+from minibots.training import start_state, train
 from minibots.trajectories import NEIGHBOUR_BINS, record_runs
 from minibots.world import build_rules, build_world_for
 

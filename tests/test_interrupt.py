@@ -173,7 +173,7 @@ def test_full_disk_is_refused_before_training(tmp_path, monkeypatch):
     from minibots import rundir
     from minibots.config import from_dict
     from minibots.errors import MinibotsError
-    from minibots.train import start_state
+    from minibots.training import start_state
 
     state = start_state(from_dict({"scenario": "f", "train": {"runs": 20}}))
     usage = shutil.disk_usage(tmp_path)

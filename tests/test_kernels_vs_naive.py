@@ -464,8 +464,8 @@ def test_training_matches_naive(case):
 
 
 def test_train_driver_matches_naive():
-    """minibots.train.train (chunked, parallel) gives the twin's tables from the TRAIN seeds."""
-    from minibots.train import train
+    """minibots.training.train (chunked, parallel) gives the twin's tables from the TRAIN seeds."""
+    from minibots.training import train
 
     config = tiny_config("a", "double", {"eval__episodes": 5, "eval__curve_points": 2},
                          episodes=200)

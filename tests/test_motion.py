@@ -315,7 +315,7 @@ def _tiny_motion_config(model, **train):
 def test_motion_training_is_thread_count_independent(monkeypatch, model):
     """ode: serial or parallel physics kernel; surrogate: the runs' prange on 1 or 2
     threads."""
-    from minibots.train import train
+    from minibots.training import train
 
     results = _on_one_and_all_threads(monkeypatch, lambda: train(_tiny_motion_config(model)))
     a, b = results
@@ -358,7 +358,7 @@ def test_surrogate_training_resumes_bit_identically():
     """A checkpoint between waves resumes to the uninterrupted result, bit for bit."""
     import copy
 
-    from minibots.train import train
+    from minibots.training import train
 
     cfg = _tiny_motion_config("surrogate", episodes=300, checkpoint_every_s=1e-9)
     cfg = from_dict({**__import__("minibots.config", fromlist=["to_dict"]).to_dict(cfg),

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from minibots.config import load_config
-from minibots.train import train
+from minibots.training import train
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 

@@ -202,7 +202,7 @@ def test_runs_grouped_differently_give_identical_results(tmp_path):
     """Runs 0-2 trained together, alone, or as 0 and 1-2: the same tables, test rows and
     learning-curve rows, run by run."""
     from minibots.config import from_dict, to_dict
-    from minibots.train import train
+    from minibots.training import train
 
     config = load_sweep(write_sweep(tmp_path / "s.yaml", grid={"reward.k": [1]})).cells[0].config
     config = from_dict({**to_dict(config), "train": {**to_dict(config)["train"], "runs": 3}})

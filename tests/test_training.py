@@ -8,7 +8,8 @@ from minibots import seeding
 from minibots.config import from_dict
 from minibots.kernels.grid import N_ACTIONS
 from minibots.kernels.learning import train_chunk
-from minibots.train import curve_episodes, train
+from minibots.training import train
+from minibots.training.state import curve_episodes
 from minibots.world import build_rules, build_world_for
 
 TINY = {"scenario": "f", "train": {"episodes": 3000, "runs": 4, "seed": 7,

@@ -229,7 +229,7 @@ def stats_rows(stats: np.ndarray) -> list[dict]:
     """Per-run rows as ``train.stats_to_rows`` gives them, plus time_to_goal_s and
     decisions (means over successful episodes)."""
     from ..kernels.learning import STAT_COLUMNS
-    from ..train import stats_to_rows
+    from ..training.state import stats_to_rows
 
     rows = stats_to_rows(stats[:, :len(STAT_COLUMNS)])
     wins = stats[:, MOTION_STAT_COLUMNS.index("success")]

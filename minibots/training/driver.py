@@ -1,0 +1,122 @@
+"""The one training loop: calls of a back-end (grid or a physical motion model), learning-
+curve points, progress, stop requests, checkpoints, the final greedy test. No printing:
+progress goes to an optional callback, checkpoints to another."""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+import time
+from typing import Callable, Iterator, Protocol
+
+import numpy as np
+
+from .. import seeding
+from ..config import Config
+from ..kernels.grid import epsilon_at
+from .state import (Progress, TrainResult, add_curve_points, curve_episodes, run_indices,
+                    start_state)
+
+
+class Backend(Protocol):
+    """What the loop needs of a motion model's training and testing."""
+
+    rules: object   # kernels.grid.Rules: the schedule of epsilon among them
+
+    def ready(self, result: TrainResult) -> None: ...
+    def span(self, done: int) -> int: ...
+    def advance(self, result: TrainResult, done: int, upto: int,
+                tick: Callable[[int, float], None]) -> None: ...
+    def test(self, result: TrainResult, episodes: int, rng: np.ndarray,
+             seed: int) -> list[dict]: ...
+
+
+def backend_for(config: Config, chunk_seconds: float = 0.5) -> Backend:
+    """The back-end of config.motion.model: the one place that chooses."""
+    if config.motion.model == "grid":
+        from .grid import GridBackend
+
+        return GridBackend(config, chunk_seconds)
+    from .motion import MotionBackend
+
+    return MotionBackend(config)
+
+
+@contextlib.contextmanager
+def stop_requests() -> Iterator[Callable[[], bool]]:
+    """While training, Ctrl-C and SIGTERM only ask the loop to stop after its chunk (so the
+    state stays consistent); a second Ctrl-C interrupts at once. Main thread only."""
+    requested = []
+    if threading.current_thread() is not threading.main_thread():
+        yield lambda: False
+        return
+
+    def ask(signum, frame):
+        if requested and signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        requested.append(signum)
+
+    previous = {sig: signal.signal(sig, ask) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield lambda: bool(requested)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def train(config: Config, progress: Callable[[Progress], None] | None = None,
+          chunk_seconds: float = 0.5, resume: TrainResult | None = None,
+          checkpoint: Callable[[TrainResult], None] | None = None,
+          runs: list[int] | None = None) -> TrainResult:
+    """Train ``config.train.runs`` independent runs, or only those of index ``runs`` (each
+    with the results it has among all), or continue ``resume``.
+
+    Ctrl-C / SIGTERM stop after the current call with ``interrupted`` set. ``checkpoint``
+    is called with the state every ``train.checkpoint_every_s`` seconds and on such a
+    stop. Calls only set how often Python regains control: the tables are identical for
+    any chunking, and after a resume, because each run's generator state persists.
+    """
+    run_indices(config, runs)   # a subset of runs under a physical motion model is refused
+    backend = backend_for(config, chunk_seconds)
+    t = config.train
+    result = resume if resume is not None else start_state(config, runs)
+    result.interrupted = False
+    stops = curve_episodes(t.episodes, config.eval.curve_points)
+    done = result.episodes_done
+    backend.ready(result)
+    start = time.perf_counter() - result.train_seconds
+    saved = time.perf_counter()
+
+    def tick(episodes: int, success_rate: float) -> None:
+        if progress:
+            progress(Progress(episodes, t.episodes, time.perf_counter() - start,
+                              result.robot_steps, success_rate))
+
+    with stop_requests() as stop_requested:
+        while done < t.episodes:
+            upto = min(backend.span(done), t.episodes,
+                       next((s for s in stops if s > done), t.episodes))
+            wins_before = result.counters[:, 1].sum()
+            backend.advance(result, done, upto, tick)
+            wins = result.counters[:, 1].sum() - wins_before
+            episodes, done = upto - done, upto
+            if done in stops:
+                rows = backend.test(result, config.eval.curve_episodes, result.curve_rng,
+                                    seeding.run_seed(t.seed, done, seeding.CURVE))
+                add_curve_points(result, rows, done, epsilon_at(backend.rules, done - 1))
+            result.episodes_done = done
+            result.train_seconds = time.perf_counter() - start
+            tick(done, wins / (episodes * len(result.runs)))
+            result.interrupted = stop_requested() and done < t.episodes
+            every = t.checkpoint_every_s
+            if checkpoint and (result.interrupted or (
+                    every > 0 and time.perf_counter() - saved >= every and done < t.episodes)):
+                checkpoint(result)
+                saved = time.perf_counter()
+            if result.interrupted:
+                return result
+    test_seed = t.seed if config.eval.seed is None else config.eval.seed
+    result.test = backend.test(result, config.eval.episodes,
+                               seeding.states(test_seed, result.runs, seeding.TEST), test_seed)
+    return result

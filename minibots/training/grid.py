@@ -1,0 +1,61 @@
+"""The grid back-end: training calls of the parallel kernel in chunks of about half a
+second each (chunking never changes the tables), greedy tests with evaluate_runs."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..config import Config
+from ..errors import MinibotsError
+from ..kernels.grid import Rules, World
+from ..kernels.learning import STAT_COLUMNS, evaluate_runs, train_chunk
+from ..world import build_rules, build_world_for
+from .state import TrainResult, stats_to_rows
+
+
+def evaluate_tables(q: np.ndarray, world: World, rules: Rules, episodes: int,
+                    rng: np.ndarray, runs: list[int] | None = None) -> list[dict]:
+    """Greedy test of every run's tables on ``episodes`` episodes drawn from ``rng``; rows
+    numbered by ``runs`` as in stats_to_rows."""
+    stats = np.zeros((q.shape[0], len(STAT_COLUMNS)))
+    evaluate_runs(q, rng, world, rules, episodes, stats)
+    if stats[:, STAT_COLUMNS.index("start_failed")].any():
+        raise MinibotsError("could not draw start positions satisfying scenario.starts")
+    return stats_to_rows(stats, runs)
+
+
+class GridBackend:
+    """Training and testing on the lattice (motion.model grid)."""
+
+    def __init__(self, config: Config, chunk_seconds: float = 0.5):
+        self.world, self.rules = build_world_for(config), build_rules(config)
+        self.chunk_seconds = chunk_seconds
+        self.chunk = 256
+
+    def ready(self, result: TrainResult) -> None:
+        """Compile (or load from the cache) the kernels with calls that do no work, so the
+        training clock, and the throughput it reports, leave them out."""
+        train_chunk(result.q, result.rng, self.world, self.rules, 0, 0, result.counters)
+        evaluate_runs(result.q[:0], result.rng[:0], self.world, self.rules, 0,
+                      np.zeros((0, len(STAT_COLUMNS))))
+
+    def span(self, done: int) -> int:
+        """Where the next call should stop: about chunk_seconds of work."""
+        return done + self.chunk
+
+    def advance(self, result: TrainResult, done: int, upto: int, tick) -> None:
+        """Train every run on episodes [done, upto); the chunk adapts to the time it took
+        (growing at most 4x at a time). ``tick`` is not called: a chunk is short."""
+        tic = time.perf_counter()
+        train_chunk(result.q, result.rng, self.world, self.rules, done, upto, result.counters)
+        if result.counters[:, 2].any():
+            raise MinibotsError("could not draw start positions satisfying scenario.starts")
+        elapsed = time.perf_counter() - tic
+        self.chunk = int(min(self.chunk * 4, max(64, (upto - done) * self.chunk_seconds
+                                                 / max(elapsed, 1e-6))))
+
+    def test(self, result: TrainResult, episodes: int, rng: np.ndarray, seed: int) -> list[dict]:
+        """Greedy test rows of every run on ``episodes`` episodes from ``rng`` (advanced)."""
+        return evaluate_tables(result.q, self.world, self.rules, episodes, rng, result.runs)
