@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import math
 import re
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .config import Config, Scenario
 from .errors import ConfigError
 from .kernels.grid import (DOUBLE, DOUBLE_PAPER, FAR, FREE, MAX_START_DRAWS, MEDIUM, NEAR,
                            OTHER_GOAL, OWN_GOAL, SINGLE, ZONE, Rules, World)
+
+if TYPE_CHECKING:   # types only: config.load_config checks geometry with this module
+    from .config import Config, Scenario
 
 BODY_DIAMETER_CM = 5
 MAX_BOARD_CM = 1000

@@ -1,7 +1,7 @@
 """Standard environment interfaces over the training rules (``pip install 'minibots[envs]'``).
 
 ``MiniBotsParallelEnv`` (PettingZoo ParallelEnv, every robot of any config) and
-``MiniBotGymEnv`` (Gymnasium, one-robot configs) share the engine ``game.make_game`` picks
+``MiniBotGymEnv`` (Gymnasium, one-robot configs) share the engine ``engine.make_game`` picks
 for ``motion.model``: ``game.Game`` (grid) or ``motion_game.MotionGame`` (surrogate, ode),
 each stepping the training kernels' own rule code. Imported lazily: the core package needs
 neither library.

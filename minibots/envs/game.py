@@ -1,6 +1,6 @@
 """A minibots episode stepped from Python: the shared engine of both environments.
 
-``make_game`` picks the engine of ``config.motion.model``: ``Game`` (grid) holds the
+``engine.make_game`` picks the engine of ``config.motion.model``: ``Game`` (grid) holds the
 scenario's World and Rules and one Board, and calls the jitted ``kernels.game``
 functions, which run training's own rule code; ``motion_game.MotionGame`` (surrogate,
 ode) plays the episode in the motion models' lockstep kernels, with the same public face.
@@ -81,15 +81,6 @@ def check_actions(actions: Any, robots: int) -> np.ndarray:
     if actions.shape != (robots,) or (actions < 0).any() or (actions >= N_ACTIONS).any():
         raise ValueError(f"actions = {actions!r}: expected {robots} headings 0..7")
     return actions
-
-
-def make_game(config: Config):
-    """The engine of config.motion.model: Game (grid) or MotionGame (surrogate, ode)."""
-    if config.motion.model == "grid":
-        return Game(config)
-    from .motion_game import MotionGame
-
-    return MotionGame(config)
 
 
 class Game:

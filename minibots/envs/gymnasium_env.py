@@ -11,7 +11,8 @@ from gymnasium import spaces
 from ..config import Config
 from ..errors import ConfigError
 from ..kernels.grid import N_ACTIONS
-from .game import make_game, resolve_config
+from .engine import make_game
+from .game import resolve_config
 from .render import Viewer, render_game
 
 

@@ -11,7 +11,8 @@ from pettingzoo import ParallelEnv
 
 from ..config import Config
 from ..kernels.grid import N_ACTIONS
-from .game import make_game, resolve_config
+from .engine import make_game
+from .game import resolve_config
 from .render import Viewer, render_game
 
 
