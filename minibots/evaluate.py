@@ -41,7 +41,6 @@ from .errors import MinibotsError
 REQUIRED_FILES = ("config.yaml", "tables.npz", "summary.json")
 RECORDING_FILE = "test_episodes.npz"
 RECORDING_VERSION = 1
-FORMAT_VERSION = 1  # of the run directory (minibots.rundir.FORMAT_VERSION)
 CAUSES = ("collision", "zone", "off_board", "other_goal", "step_limit")
 CAUSE_LABELS = {"collision": "collision", "zone": "zone", "off_board": "off board",
                 "other_goal": "other's goal", "step_limit": "step limit"}
@@ -118,28 +117,6 @@ def _reading(config: Config, key: str):
     return node
 
 
-def _load_summary(path: Path) -> dict:
-    import json
-
-    try:
-        doc = json.loads(path.read_text())
-    except OSError as exc:
-        raise MinibotsError(f"cannot read {path}: {exc.strerror or exc}") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise MinibotsError(f"{path} is corrupt: not valid JSON ({exc})") from None
-    if not isinstance(doc, dict):
-        raise MinibotsError(f"{path} is corrupt: expected a JSON object")
-    version = doc.get("format_version")
-    if version != FORMAT_VERSION:
-        raise MinibotsError(f"{path}: format_version {version!r}, expected {FORMAT_VERSION} "
-                            f"(written by another minibots version; retrain with this one)")
-    status = doc.get("status")
-    if status != "complete":
-        raise MinibotsError(f"{path}: status {status!r}, expected 'complete' (the training "
-                            f"did not finish; retrain it)")
-    return doc
-
-
 def _load_config(path: Path) -> Config:
     try:
         return load_config(path)
@@ -188,7 +165,9 @@ def load_run(path: str | Path) -> LoadedRun:
         raise MinibotsError(f"run directory {path} does not exist")
     if not path.is_dir():
         raise MinibotsError(f"run directory {path} is not a directory")
-    summary = _load_summary(path / "summary.json") if (path / "summary.json").is_file() else {}
+    from .rundir import load_summary
+
+    summary = load_summary(path, complete=True) if (path / "summary.json").is_file() else {}
     compact = summary.get("tables") is False   # a sweep cell assembled from compact results
     for name in REQUIRED_FILES:
         if compact and name == "tables.npz":

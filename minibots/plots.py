@@ -13,7 +13,6 @@ through a temporary file and a rename.
 
 from __future__ import annotations
 
-import json
 import math
 import warnings
 import zipfile
@@ -24,6 +23,7 @@ import numpy as np
 from .atomic import atomic_file, check_writable
 from .errors import MinibotsError
 from .evaluate import ALGORITHM_LABELS, RECORDING_FILE, RECORDING_VERSION
+from .rundir import load_summary
 
 DPI = 100
 FORMATS = (".png", ".pdf", ".svg")
@@ -85,19 +85,6 @@ def _run_dir(path: Path) -> Path:
     return path
 
 
-def _summary(path: Path) -> dict:
-    file = path / "summary.json"
-    try:
-        doc = json.loads(file.read_text())
-    except FileNotFoundError:
-        raise MinibotsError(f"{file} is missing: not a run directory") from None
-    except (OSError, ValueError) as exc:
-        raise MinibotsError(f"{file} is corrupt: {exc}") from None
-    if not isinstance(doc, dict):
-        raise MinibotsError(f"{file} is corrupt: expected a JSON object")
-    return doc
-
-
 def load_recording(path: Path, motion: str = "grid") -> dict:
     """The arrays of DIR/test_episodes.npz (or test_episodes_<motion>.npz), checked."""
     from .evaluate import recording_file
@@ -156,7 +143,7 @@ def plot_curves(run_dirs: list[Path], out: Path, metrics: str = "strict",
     check_image_path(out)
     data = []
     for path in map(_run_dir, run_dirs):
-        doc = _summary(path)
+        doc = load_summary(path)
         data.append((path, doc, _curve(path)))
     fig = _new_figure(CURVES_SIZE)
     axes = fig.subplots(1, 2)

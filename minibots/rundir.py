@@ -7,7 +7,7 @@
     summary.json   status (running | interrupted | complete), runs (final greedy test per
                    run, with the seed of its training stream, train_seed), aggregates,
                    timings, versions, git
-    checkpoint.npz while not complete: the whole training state (train.TrainResult),
+    checkpoint.npz while not complete: the whole training state (training.TrainResult),
                    from which `minibots train --resume DIR` continues bit-identically
 
 ``minibots train`` creates DIR at once (config.yaml, summary.json with status running),
@@ -26,6 +26,7 @@ import platform
 import shutil
 import subprocess
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -35,7 +36,9 @@ from .atomic import (atomic_dir, atomic_file, check_not_working_dir, check_writa
 from .config import Config, dump_yaml, load_config
 from .errors import MinibotsError
 from .sweep import SWEEP_FILE
-from .training import TrainResult
+
+if TYPE_CHECKING:   # a type here; load_checkpoint imports it (with numba) when it must
+    from .training import TrainResult
 
 FORMAT_VERSION = 1
 CURVE_COLUMNS = ("run", "episode", "epsilon", "success_rate", "path_length_cm",
@@ -238,10 +241,6 @@ def load_checkpoint(out: Path) -> TrainResult:
     if not out.is_dir():
         raise MinibotsError(f"--resume {out}: not a run directory")
     doc = load_summary(out)
-    if doc.get("format_version") != FORMAT_VERSION:
-        raise MinibotsError(f"{out / 'summary.json'}: run directory format "
-                            f"{doc.get('format_version')!r}, this minibots reads "
-                            f"{FORMAT_VERSION}")
     if doc.get("status") == "complete":
         raise MinibotsError(f"--resume {out}: the training is already complete")
     path = out / CHECKPOINT
@@ -267,6 +266,8 @@ def load_checkpoint(out: Path) -> TrainResult:
     if saved["q"].shape != shape or saved["rng"].shape != (len(runs), 4):
         raise MinibotsError(f"{path}: tables of shape {saved['q'].shape}, expected {shape} "
                             f"for {out / 'config.yaml'}")
+    from .training import TrainResult
+
     return TrainResult(config=config, runs=runs, q=saved["q"], rng=saved["rng"],
                        curve_rng=saved["curve_rng"], counters=saved["counters"],
                        curve=json.loads(str(saved["curve"])),
@@ -274,9 +275,25 @@ def load_checkpoint(out: Path) -> TrainResult:
                        train_seconds=float(saved["train_seconds"]))
 
 
-def load_summary(run_dir: Path) -> dict:
+def load_summary(run_dir: Path, complete: bool = False) -> dict:
+    """DIR/summary.json, checked to be this format (and, if ``complete``, a finished
+    training); MinibotsError names the file and what is wrong with it."""
     path = Path(run_dir) / "summary.json"
     try:
-        return json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise MinibotsError(f"cannot read {path}: {exc}") from None
+        doc = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise MinibotsError(f"{path} is missing: not a run directory") from None
+    except OSError as exc:
+        raise MinibotsError(f"cannot read {path}: {exc.strerror or exc}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise MinibotsError(f"{path} is corrupt: not valid JSON ({exc})") from None
+    if not isinstance(doc, dict):
+        raise MinibotsError(f"{path} is corrupt: expected a JSON object")
+    version = doc.get("format_version")
+    if version != FORMAT_VERSION:
+        raise MinibotsError(f"{path}: format_version {version!r}, expected {FORMAT_VERSION} "
+                            f"(written by another minibots version; retrain with this one)")
+    if complete and doc.get("status") != "complete":
+        raise MinibotsError(f"{path}: status {doc.get('status')!r}, expected 'complete' (the "
+                            f"training did not finish; retrain it)")
+    return doc

@@ -164,7 +164,7 @@ def test_resume_refusals(tmp_path, reference):
     doc = json.loads((out / "summary.json").read_text())
     (out / "summary.json").write_text(json.dumps({**doc, "format_version": 99}))
     future = run_cli("train", "--resume", out, cwd=ROOT)
-    assert future.returncode == 2 and "format 99" in future.stderr
+    assert future.returncode == 2 and "format_version 99, expected 1" in future.stderr
 
 
 def test_full_disk_is_refused_before_training(tmp_path, monkeypatch):

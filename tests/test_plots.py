@@ -164,7 +164,7 @@ def test_plot_errors_write_nothing(runs, tmp_path):
     assert_plot_error(invoke("curves", tmp_path / "nowhere", "--out", out), "does not exist")
     broken = tmp_path / "broken"
     broken.mkdir()
-    (broken / "summary.json").write_text("{}")
+    (broken / "summary.json").write_text('{"format_version": 1}')
     (broken / "curve.csv").write_text("run,episode\n0,1\n")
     assert_plot_error(invoke("curves", broken, "--out", out), "curve.csv", "missing columns")
     (broken / ev.RECORDING_FILE).write_bytes(b"not an npz")
