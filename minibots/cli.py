@@ -1,18 +1,22 @@
 """The ``minibots`` command line: thin Typer wrappers over library functions.
 
 Nothing heavy is imported at module level, so ``minibots --help`` answers at once; each
-command imports what it needs, validates everything before it writes anything, and turns
-MinibotsError into one line on stderr with exit code 2.
+command imports what it needs and validates everything before it writes anything. Commands
+are registered with ``_command``, the one place that turns a MinibotsError into one line
+on stderr with exit code 2.
 """
 
 from __future__ import annotations
 
+import functools
 import sys
 import time
 from pathlib import Path
 from typing import Optional
 
 import typer
+
+from .errors import MinibotsError
 
 app = typer.Typer(
     help="Collaborative tabular (double) Q-learning for vibration-driven mini-robots.",
@@ -27,6 +31,20 @@ def _fail(message: str) -> None:
     raise typer.Exit(2)
 
 
+def _command(group: typer.Typer, *args, **kwargs):
+    """Register a command of ``group`` whose MinibotsError becomes the one-line error."""
+    def decorate(function):
+        @functools.wraps(function)
+        def run(*a, **k):
+            try:
+                return function(*a, **k)
+            except MinibotsError as exc:
+                _fail(str(exc))
+        group.command(*args, **kwargs)(run)
+        return function
+    return decorate
+
+
 def _set_threads(threads: int) -> None:
     import numba
 
@@ -38,7 +56,6 @@ def _set_threads(threads: int) -> None:
 
 def _run_list(text: str | None) -> list[int] | None:
     """--runs: comma-separated run indices and ranges (0,5-7), or None for all."""
-    from .errors import MinibotsError
 
     if text is None:
         return None
@@ -53,7 +70,7 @@ def _run_list(text: str | None) -> list[int] | None:
     return runs
 
 
-@app.command()
+@_command(app)
 def train(
     config: Optional[Path] = typer.Option(None, "--config", "-c",
                                           help="YAML config file (see configs/)."),
@@ -78,7 +95,6 @@ def train(
     """
     from . import rundir
     from .config import load_config
-    from .errors import MinibotsError
     from .report import result_table
     from .training import start_state
     from .training import train as run_training
@@ -104,8 +120,6 @@ def train(
                                   checkpoint=lambda r: rundir.write_checkpoint(out, r))
         if not result.interrupted:
             doc = rundir.finish_run(out, result)
-    except MinibotsError as exc:
-        _fail(str(exc))
     except KeyboardInterrupt:  # a second Ctrl-C: stop at once, keep the last checkpoint
         typer.echo(f"interrupted; {out} keeps its last checkpoint, if any "
                    f"(minibots train --resume {out})", err=True)
@@ -119,7 +133,7 @@ def train(
     typer.echo(f"wrote {out}")
 
 
-@app.command("config")
+@_command(app, "config")
 def show_config(
     config: Optional[Path] = typer.Option(None, "--config", "-c", help="YAML config file."),
     set_: Optional[list[str]] = typer.Option(None, "--set", help=SET_HELP),
@@ -127,18 +141,14 @@ def show_config(
 ) -> None:
     """Print the fully resolved config (file + overrides), validated, as YAML."""
     from .config import documented_defaults, dump_yaml, load_config
-    from .errors import MinibotsError
 
     if defaults:
         typer.echo(documented_defaults(), nl=False)
         return
-    try:
-        typer.echo(dump_yaml(load_config(config, set_ or [])), nl=False)
-    except MinibotsError as exc:
-        _fail(str(exc))
+    typer.echo(dump_yaml(load_config(config, set_ or [])), nl=False)
 
 
-@app.command()
+@_command(app)
 def doctor(
     warm: bool = typer.Option(False, help="Compile (or load) the kernels now, so the next "
                               "training starts at once."),
@@ -150,7 +160,7 @@ def doctor(
         typer.echo(line)
 
 
-@app.command()
+@_command(app)
 def bench(
     scenario: str = typer.Option("f", help="Built-in scenario to train."),
     algorithm: str = typer.Option("double", help="single, double or double_paper."),
@@ -172,23 +182,19 @@ def bench(
     """Measure training throughput: episodes/s and robot-steps/s, all cores and one thread;
     optionally surrogate training and the physics integration's robot-substeps/s."""
     from .bench import run_bench
-    from .errors import MinibotsError
 
-    try:
-        if training:
-            for line in run_bench(scenario, algorithm, runs, episodes, every, single_episodes,
-                                  surrogate_episodes):
-                typer.echo(line)
-        if physics_robots:
-            from .physics.bench import run_physics_bench
+    if training:
+        for line in run_bench(scenario, algorithm, runs, episodes, every, single_episodes,
+                              surrogate_episodes):
+            typer.echo(line)
+    if physics_robots:
+        from .physics.bench import run_physics_bench
 
-            for line in run_physics_bench(robots=physics_robots):
-                typer.echo(line)
-    except MinibotsError as exc:
-        _fail(str(exc))
+        for line in run_physics_bench(robots=physics_robots):
+            typer.echo(line)
 
 
-@app.command()
+@_command(app)
 def evaluate(
     run: list[Path] = typer.Option(..., "--run", "-r", help="Run directory written by "
                                    "`minibots train`. Repeatable: one table row each."),
@@ -234,7 +240,6 @@ def evaluate(
     """Test trained tables greedily and write the paper's Table 2 as CSV (and print it)."""
     from . import evaluate as ev
     from .atomic import write_file
-    from .errors import MinibotsError
 
     try:
         if metrics not in ev.METRICS:
@@ -271,8 +276,6 @@ def evaluate(
         if markdown is not None:
             write_file(markdown, ev.report(rows, metrics, markdown=True))
         recorded = [ev.write_recording(r) for r in results if r.recording is not None]
-    except MinibotsError as exc:
-        _fail(str(exc))
     except KeyboardInterrupt:  # every file is written whole or not at all
         typer.echo("interrupted", err=True)
         raise typer.Exit(130)
@@ -283,7 +286,7 @@ def evaluate(
                    f"directory: {path}")
 
 
-@app.command()
+@_command(app)
 def sweep(
     config: Path = typer.Option(..., "--config", "-c", help="Sweep file (see experiments/): "
                                 "base config, grid / cells, set, profiles."),
@@ -311,7 +314,6 @@ def sweep(
     row per cell). A rerun of the same command trains only the runs not finished yet."""
     import os
 
-    from .errors import MinibotsError
     from .sweep import describe, load_sweep
     from .sweep_runs import run_sweep
 
@@ -327,8 +329,6 @@ def sweep(
                                progress=None if progress is None else
                                lambda cell, done, total: progress(done, total, cell),
                                keep_tables=tables)
-    except MinibotsError as exc:
-        _fail(str(exc))
     except KeyboardInterrupt:
         typer.echo(f"interrupted; finished runs are kept in {out}: rerun the same command "
                    f"to train the others", err=True)
@@ -353,16 +353,12 @@ PLOT_METRICS_HELP = ("strict (success rate, path in cm) or paper (no-failure rat
 
 
 def _plot(draw, *args, **kwargs) -> None:
-    from .errors import MinibotsError
-
-    try:
-        path = draw(*args, **kwargs)
-    except MinibotsError as exc:
-        _fail(str(exc))
+    """Draw one figure and say where it went."""
+    path = draw(*args, **kwargs)
     typer.echo(f"wrote {path}")
 
 
-@plot_app.command("curves")
+@_command(plot_app, "curves")
 def plot_curves(
     run_dirs: list[Path] = typer.Argument(..., metavar="DIR...", help="Run directories "
                                           "(their curve.csv), one colour each."),
@@ -377,7 +373,7 @@ def plot_curves(
     _plot(draw, run_dirs, out, metrics, label or None)
 
 
-@plot_app.command("trajectories")
+@_command(plot_app, "trajectories")
 def plot_trajectories(
     run_dir: Path = typer.Argument(..., metavar="DIR", help="Run directory evaluated by "
                                    "`minibots evaluate` (its test_episodes.npz)."),
@@ -397,7 +393,7 @@ def plot_trajectories(
     _plot(draw, run_dir, out, episodes, run_index, motion)
 
 
-@plot_app.command("neighbours")
+@_command(plot_app, "neighbours")
 def plot_neighbours(
     run_dirs: list[Path] = typer.Argument(..., metavar="DIR...", help="Run directories "
                                           "evaluated by `minibots evaluate`, one panel each."),
@@ -409,7 +405,7 @@ def plot_neighbours(
     _plot(draw, run_dirs, out)
 
 
-@plot_app.command("sweep")
+@_command(plot_app, "sweep")
 def plot_sweep(
     csv_file: Path = typer.Argument(..., metavar="FILE.csv", help="A sweep's CSV: the "
                                     "`minibots evaluate` columns plus the swept keys."),
@@ -426,7 +422,7 @@ def plot_sweep(
     _plot(draw, csv_file, out, x, line, metrics)
 
 
-@plot_app.command("animate")
+@_command(plot_app, "animate")
 def plot_animate(
     run_dir: Path = typer.Argument(..., metavar="DIR", help="Run directory evaluated by "
                                    "`minibots evaluate` (its test_episodes.npz, or "
@@ -448,12 +444,8 @@ def plot_animate(
 ) -> None:
     """Animate a recorded greedy test episode: robots, trails, states and rewards."""
     from .animate import animate
-    from .errors import MinibotsError
 
-    try:
-        result = animate(run_dir, out, episode, run, motion, frames, fps)
-    except MinibotsError as exc:
-        _fail(str(exc))
+    result = animate(run_dir, out, episode, run, motion, frames, fps)
     if result.note:
         typer.echo(f"note: {result.note}", err=True)
     typer.echo(f"run {result.run}, episode {result.episode}, {result.frames} frames: "
@@ -461,7 +453,7 @@ def plot_animate(
     typer.echo("wrote " + ", ".join(map(str, result.paths)))
 
 
-@app.command()
+@_command(app)
 def simulate(
     config: Path = typer.Option(..., "--config", "-c",
                                 help="YAML config file; its robot: section is simulated "
@@ -506,7 +498,6 @@ def simulate(
     """Integrate the robot's dynamics for motion patterns or heading commands and write a
     simulation directory (trajectory, summary, motion-vs-speed table, figure)."""
     from .config import load_config
-    from .errors import MinibotsError
     from .physics.output import motion_table, write_sim
     from .physics.simulate import build_spec, robot_for
     from .physics.simulate import simulate as run_simulation
@@ -526,8 +517,6 @@ def simulate(
                    "noise": noise, "seed": seed, "sample_hz": sample_hz,
                    "csv_robots": csv_robots, "settle": settle, "phase_deg": phase_deg}
         write_sim(out, result, overwrite=overwrite, options=options)
-    except MinibotsError as exc:
-        _fail(str(exc))
     except KeyboardInterrupt:
         typer.echo("interrupted; nothing written", err=True)
         raise typer.Exit(130)
@@ -536,7 +525,7 @@ def simulate(
     typer.echo(f"{rate / 1e6:.1f} M robot-substeps/s; wrote {out}")
 
 
-@app.command()
+@_command(app)
 def calibrate(
     config: Path = typer.Option(..., "--config", "-c", help="YAML config file; its robot: "
                                 "section (and motion.decision_s) is calibrated (see "
@@ -555,7 +544,6 @@ def calibrate(
     mean and std) in every heading-logic situation, for motion.model: surrogate."""
     from .atomic import write_file
     from .config import load_config
-    from .errors import MinibotsError
     from .evaluate import check_output
     from .motion import calibrate as cal
 
@@ -569,8 +557,6 @@ def calibrate(
         with _Bar("decisions", quiet) as bar:
             doc = cal.calibrate(cfg, robots, decisions, seed, progress=bar)
         write_file(out, cal.dump(doc))
-    except MinibotsError as exc:
-        _fail(str(exc))
     except KeyboardInterrupt:
         typer.echo("interrupted; nothing written", err=True)
         raise typer.Exit(130)

@@ -290,7 +290,8 @@ def test_curves_say_so_when_no_test_episode_succeeded(tmp_path, monkeypatch):
 
     run = tmp_path / "run"
     run.mkdir()
-    (run / "summary.json").write_text(json.dumps({"scenario": "f", "algorithm": "double"}))
+    (run / "summary.json").write_text(json.dumps({"format_version": 1, "scenario": "f",
+                                                   "algorithm": "double"}))
     (run / "curve.csv").write_text(
         "run,episode,epsilon,success_rate,path_length_cm,no_failure_rate,path_steps\n"
         "0,100,0.5,0.0,,0.0,\n0,200,0.4,0.0,,0.1,\n")
