@@ -1,10 +1,11 @@
-"""The ``minibots`` command line, end to end through the installed console script."""
+"""The ``minibots`` command line, end to end: in process through Typer's CliRunner, and
+through the installed console script where a real process is the point (its start-up
+time, what importing the CLI loads)."""
 
 from __future__ import annotations
 
 import csv
 import json
-import os
 import re
 import subprocess
 import sys
@@ -15,8 +16,11 @@ import numpy as np
 import pytest
 import yaml
 
+from typer.testing import CliRunner
+
 from conftest import CONFIGS, HEXA_SCENARIO, TINY, run_cli, sets, write_yaml
 from minibots import seeding
+from minibots.cli import app
 from minibots.config import Config, builtin_scenarios, documented_defaults, load_config
 
 CURVE_COLUMNS = ["run", "episode", "epsilon", "success_rate", "path_length_cm",
@@ -28,12 +32,19 @@ SUMMARY_KEYS = {"runs", "train_seconds", "episodes_per_second", "robot_steps_per
 STATES = 31 * 31 * 9  # a 30 cm board's lattice points x 9 neighbour classes (several robots)
 
 
-def assert_clean_error(proc: subprocess.CompletedProcess, *fragments: str) -> str:
-    """Exit code 2 and exactly one non-empty stderr line 'error: ...' naming the fragments."""
-    assert "Traceback" not in proc.stderr and "Traceback" not in proc.stdout, proc.stderr
-    assert proc.returncode == 2, (proc.returncode, proc.stderr)
-    lines = [line for line in proc.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1, proc.stderr
+def invoke(*args, env: dict | None = None):
+    """Run the app in this process (no numba import per call); output captured."""
+    return CliRunner().invoke(app, [str(a) for a in args], env=env)
+
+
+def assert_clean_error(result, *fragments: str) -> str:
+    """Exit code 2 (a SystemExit, not an exception) and exactly one non-empty stderr line
+    'error: ...' naming the fragments."""
+    assert isinstance(result.exception, SystemExit), result.exception
+    assert "Traceback" not in result.output, result.output
+    assert result.exit_code == 2, (result.exit_code, result.stderr)
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, result.stderr
     assert lines[0].startswith("error: "), lines[0]
     for fragment in fragments:
         assert fragment in lines[0], f"{fragment!r} missing from {lines[0]!r}"
@@ -57,7 +68,8 @@ def test_help_is_fast_and_lists_the_commands():
 
 
 def test_importing_the_cli_compiles_nothing():
-    code = "import sys, minibots.cli; print(sorted(m for m in ('numba', 'numpy') if m in sys.modules))"
+    code = ("import sys, minibots.cli; "
+            "print(sorted(m for m in ('numba', 'numpy') if m in sys.modules))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=60)
     assert proc.returncode == 0, proc.stderr
@@ -67,21 +79,19 @@ def test_importing_the_cli_compiles_nothing():
 def test_every_train_option_has_help_text():
     import typer
 
-    from minibots.cli import app
-
     command = typer.main.get_command(app).commands["train"]
     options = [p for p in command.params if p.opts and p.opts[0].startswith("--")]
     assert {o.opts[0] for o in options} >= {"--config", "--out", "--set", "--overwrite",
                                              "--threads", "--quiet"}
-    proc = run_cli("train", "--help", env={**os.environ, "COLUMNS": "250", "NO_COLOR": "1"})
-    assert proc.returncode == 0, proc.stderr
-    text = " ".join(proc.stdout.split())
+    result = invoke("train", "--help", env={"COLUMNS": "250", "NO_COLOR": "1"})
+    assert result.exit_code == 0, result.output
+    text = " ".join(result.stdout.split())
     for option in options:
         assert option.help and option.help.strip(), f"{option.opts[0]} has no help"
         assert option.opts[0] in text
         assert " ".join(option.help.split()) in text, f"help of {option.opts[0]} not shown"
     # And every option row of the rendered table carries some text after its metavar.
-    rows = [line for line in proc.stdout.splitlines() if re.match(r"^\W*\*?\s*--\w", line)]
+    rows = [line for line in result.stdout.splitlines() if re.match(r"^\W*\*?\s*--\w", line)]
     assert len(rows) >= len(options)
     for row in rows:
         match = re.search(r"<[^>]+>\s+(.*?)\s*\W?$", row)
@@ -91,9 +101,9 @@ def test_every_train_option_has_help_text():
 # ------------------------------------------------------------------ config command
 
 def test_config_defaults_is_the_shipped_file():
-    proc = run_cli("config", "--defaults")
-    assert proc.returncode == 0, proc.stderr
-    assert proc.stdout == (CONFIGS / "defaults.yaml").read_text() == documented_defaults()
+    result = invoke("config", "--defaults")
+    assert result.exit_code == 0, result.output
+    assert result.stdout == (CONFIGS / "defaults.yaml").read_text() == documented_defaults()
 
 
 def test_config_resolves_every_override(empty_config):
@@ -107,16 +117,17 @@ def test_config_resolves_every_override(empty_config):
                  "reward.gradient=old", "env.goal_obstacles=false",
                  "env.parked_obstacles=false", "train.discount=per_cm",
                  "train.checkpoint_every_s=60", "train.parallel_episodes=4"]
-    proc = run_cli("config", "--config", empty_config, *sets(overrides))
-    assert proc.returncode == 0, proc.stderr
-    got = yaml.safe_load(proc.stdout)
+    result = invoke("config", "--config", empty_config, *sets(overrides))
+    assert result.exit_code == 0, result.output
+    got = yaml.safe_load(result.stdout)
     assert got["scenario"] == builtin_scenarios()["b"]
     assert got["algorithm"] == "double_paper"
     assert got["reward"] == {"k": 2.0, "c": 0.25, "L": 50.0, "step_cost": "per_step",
                              "gradient": "old"}
     assert got["train"] == {"episodes": 1000, "runs": 3, "seed": 9, "gamma": 0.9, "eta": 0.2,
                             "max_steps": 60, "truncation": "bootstrap", "discount": "per_cm",
-                            "parallel_episodes": 4, "checkpoint_every_s": 60.0, "epsilon": {"start": 0.7, "decay": 0.99, "every": 5,
+                            "parallel_episodes": 4, "checkpoint_every_s": 60.0,
+                            "epsilon": {"start": 0.7, "decay": 0.99, "every": 5,
                                         "explore_fraction": 0.5}}
     assert got["env"] == {"move_order": "sequential", "goal_obstacles": False,
                           "parked_obstacles": False}
@@ -125,7 +136,7 @@ def test_config_resolves_every_override(empty_config):
 
 
 def test_config_command_reports_errors_cleanly(empty_config):
-    assert_clean_error(run_cli("config", "-c", empty_config, "--set", "train.gamma=-0.1"),
+    assert_clean_error(invoke("config", "-c", empty_config, "--set", "train.gamma=-0.1"),
                        "train.gamma", "-0.1", "[0, 1]")
 
 
@@ -188,18 +199,17 @@ def test_train_rejects_bad_input(tmp_path, contents, overrides, fragments):
     # The tiny budget, except for keys the file sets (a --set would hide the bad value).
     text = config.read_text()
     budget = [o for o in TINY if o.partition("=")[0].split(".")[-1] not in text]
-    proc = run_cli("train", "-c", config, "-o", out, "-q", *sets(budget + overrides),
-                   timeout=30)
-    assert_clean_error(proc, *fragments)
+    result = invoke("train", "-c", config, "-o", out, "-q", *sets(budget + overrides))
+    assert_clean_error(result, *fragments)
     assert not out.exists()
     assert listing(tmp_path) == before, "something was written beside --out"
-    assert proc.stdout == ""
+    assert result.stdout == ""
 
 
 def test_train_rejects_a_missing_config_file(tmp_path):
     out = tmp_path / "out"
     missing = tmp_path / "missing.yaml"
-    assert_clean_error(run_cli("train", "-c", missing, "-o", out), "cannot read", str(missing))
+    assert_clean_error(invoke("train", "-c", missing, "-o", out), "cannot read", str(missing))
     assert not out.exists() and listing(tmp_path) == set()
 
 
@@ -207,9 +217,9 @@ def test_unsatisfiable_start_rule_fails_fast(tmp_path):
     config = write_yaml(tmp_path / "hexa40.yaml", HEXA_40)
     out = tmp_path / "out"
     tic = time.perf_counter()
-    proc = run_cli("train", "-c", config, "-o", out, "-q", *sets(TINY), timeout=30)
+    result = invoke("train", "-c", config, "-o", out, "-q", *sets(TINY))
     seconds = time.perf_counter() - tic
-    assert_clean_error(proc, "scenario.starts", "6 robots", "40", "min_spacing_cm")
+    assert_clean_error(result, "scenario.starts", "6 robots", "40", "min_spacing_cm")
     assert seconds < 10, f"took {seconds:.1f} s"
     assert not out.exists() and listing(tmp_path) == {"hexa40.yaml"}
 
@@ -221,22 +231,22 @@ def test_existing_out_needs_overwrite(tmp_path, empty_config):
     base = ["train", "-c", empty_config, "-o", out, "-q"]
     tiny = sets(TINY + ["scenario=a", "train.runs=1"])
 
-    assert_clean_error(run_cli(*base, *tiny), str(out), "--overwrite")
+    assert_clean_error(invoke(*base, *tiny), str(out), "--overwrite")
     assert listing(out) == {"marker.txt"}
     # A bad config with --overwrite leaves the old directory alone too.
-    assert_clean_error(run_cli(*base, "--overwrite", *tiny, "--set", "train.runs=0"),
+    assert_clean_error(invoke(*base, "--overwrite", *tiny, "--set", "train.runs=0"),
                        "train.runs")
     assert listing(out) == {"marker.txt"}
 
     # --overwrite replaces only what minibots wrote: not this directory.
-    assert_clean_error(run_cli(*base, "--overwrite", *tiny), str(out),
+    assert_clean_error(invoke(*base, "--overwrite", *tiny), str(out),
                        "not a directory minibots wrote")
     assert listing(out) == {"marker.txt"}
 
     (out / "marker.txt").unlink()
     for _ in range(2):   # an empty directory, then the run directory written into it
-        proc = run_cli(*base, "--overwrite", *tiny)
-        assert proc.returncode == 0, proc.stderr
+        result = invoke(*base, "--overwrite", *tiny)
+        assert result.exit_code == 0, result.output
         assert listing(out) == {"config.yaml", "tables.npz", "curve.csv", "summary.json"}
     assert listing(tmp_path) == {"out", "empty.yaml"}, "temporary directory left behind"
 
@@ -244,20 +254,20 @@ def test_existing_out_needs_overwrite(tmp_path, empty_config):
 def test_out_that_is_a_file_or_below_one(tmp_path, empty_config):
     afile = tmp_path / "afile"
     afile.write_text("x")
-    assert_clean_error(run_cli("train", "-c", empty_config, "-o", afile, "--overwrite",
-                               *sets(TINY)), str(afile), "not a directory")
+    assert_clean_error(invoke("train", "-c", empty_config, "-o", afile, "--overwrite",
+                              *sets(TINY)), str(afile), "not a directory")
     assert afile.read_text() == "x"
-    assert_clean_error(run_cli("train", "-c", empty_config, "-o", afile / "sub",
-                               *sets(TINY)), "not a directory")
+    assert_clean_error(invoke("train", "-c", empty_config, "-o", afile / "sub",
+                              *sets(TINY)), "not a directory")
 
 
 def test_missing_parents_are_created_only_for_a_good_run(tmp_path, empty_config):
     orphan = tmp_path / "no" / "such" / "out"
-    bad = run_cli("train", "-c", empty_config, "-o", orphan, *sets(TINY),
-                  "--set", "train.runs=0")
-    assert bad.returncode == 2 and not (tmp_path / "no").exists()
-    good = run_cli("train", "-c", empty_config, "-o", orphan, *sets(TINY))
-    assert good.returncode == 0, good.stderr
+    bad = invoke("train", "-c", empty_config, "-o", orphan, *sets(TINY),
+                 "--set", "train.runs=0")
+    assert bad.exit_code == 2 and not (tmp_path / "no").exists()
+    good = invoke("train", "-c", empty_config, "-o", orphan, *sets(TINY))
+    assert good.exit_code == 0, good.output
     assert (orphan / "summary.json").exists()
 
 
@@ -265,9 +275,9 @@ def test_missing_parents_are_created_only_for_a_good_run(tmp_path, empty_config)
 
 def train_tiny(directory: Path, name: str, config: Path, *extra: str):
     out = directory / name
-    proc = run_cli("train", "-c", config, "-o", out, "-q", *sets(TINY + list(extra)))
-    assert proc.returncode == 0, proc.stderr
-    return out, proc
+    result = invoke("train", "-c", config, "-o", out, "-q", *sets(TINY + list(extra)))
+    assert result.exit_code == 0, result.output
+    return out, result
 
 
 @pytest.fixture(scope="module")
@@ -366,17 +376,17 @@ def test_summary_json(runs):
 
 
 def test_train_prints_a_result_table(runs):
-    out, proc = runs["double"]
-    assert "scenario a, double Q, 2 runs x 20 greedy test episodes" in proc.stdout
+    out, result = runs["double"]
+    assert "scenario a, double Q, 2 runs x 20 greedy test episodes" in result.stdout
     for label in ("success (%)", "no failure (%)", "truncated (%)", "path (cm)"):
-        assert label in proc.stdout
-    assert f"wrote {out}" in proc.stdout
+        assert label in result.stdout
+    assert f"wrote {out}" in result.stdout
 
 
 def test_inline_six_robot_scenario_trains(tmp_path):
     config = write_yaml(tmp_path / "hexa.yaml", {"scenario": HEXA_SCENARIO})
-    out, proc = train_tiny(tmp_path, "hexa", config, "train.runs=1")
-    assert "scenario hexa" in proc.stdout
+    out, result = train_tiny(tmp_path, "hexa", config, "train.runs=1")
+    assert "scenario hexa" in result.stdout
     with np.load(out / "tables.npz") as tables:
         assert tables["q_a"].shape == (1, 6, STATES, 8)
         assert tables["q_b"].shape == (1, 6, STATES, 8)
@@ -384,14 +394,14 @@ def test_inline_six_robot_scenario_trains(tmp_path):
 
 
 def test_bench_prints_throughput_on_a_tiny_budget():
-    proc = run_cli("bench", "--runs", "2", "--episodes", "2000", "--every", "1",
-                   "--single-episodes", "500")
-    assert proc.returncode == 0, proc.stderr
-    lines = proc.stdout.splitlines()
+    result = invoke("bench", "--runs", "2", "--episodes", "2000", "--every", "1",
+                    "--single-episodes", "500")
+    assert result.exit_code == 0, result.output
+    lines = result.stdout.splitlines()
     assert "all cores" in lines[2] and "one thread" in lines[3]
-    assert all("episodes/s" in l and "M robot-steps/s" in l for l in lines[2:4])
+    assert all("episodes/s" in line and "M robot-steps/s" in line for line in lines[2:4])
     # the C++ reference on the one-thread work: a ratio, or why it was skipped
     assert lines[4].startswith("  reference : ")
     assert "ratio reference/minibots training time = " in lines[4] or "skipped" in lines[4]
     assert "peak resident memory" in lines[5]
-    assert_clean_error(run_cli("bench", "--runs", "0"), "train.runs", "0")
+    assert_clean_error(invoke("bench", "--runs", "0"), "train.runs", "0")
