@@ -1,4 +1,4 @@
-"""Shared helpers for the config and CLI tests."""
+"""Shared helpers for the config and CLI tests, and the check that every test has a tier."""
 
 from __future__ import annotations
 
@@ -25,6 +25,19 @@ HEXA_SCENARIO = {
     "starts": "perimeter",
     "min_spacing_cm": 6.0,
 }
+
+
+TIERS = ("unit", "kernel", "cli")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Every test belongs to exactly one tier (``pytestmark = pytest.mark.<tier>`` at the top
+    of its file), so that -m unit, -m kernel and -m cli split the suite between them."""
+    wrong = sorted({f"{item.path.name} ({', '.join(tiers) or 'no tier'})" for item in items
+                    if len(tiers := [t for t in TIERS if item.get_closest_marker(t)]) != 1})
+    if wrong:
+        raise pytest.UsageError(f"tests need exactly one of the markers {', '.join(TIERS)}: "
+                                f"{'; '.join(wrong)}")
 
 
 def write_yaml(path: Path, data) -> Path:

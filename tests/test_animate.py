@@ -17,6 +17,8 @@ from minibots import evaluate as ev
 from minibots.cli import app
 from test_evaluate import FIXED_STARTS, diagonal_first, make_run, off_board
 
+pytestmark = pytest.mark.cli
+
 # A tiny budget that still solves scenario a (about a second of training).
 SOLVING = ["train.episodes=20000", "train.runs=2", "train.epsilon.every=4",
            "eval.episodes=50", "eval.curve_points=2"]

@@ -7,6 +7,8 @@ import pytest
 
 from minibots.atomic import atomic_dir, atomic_file, write_file
 
+pytestmark = pytest.mark.unit
+
 
 def listing(path):
     return sorted(p.name for p in path.iterdir())

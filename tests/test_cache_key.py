@@ -2,8 +2,12 @@
 
 from pathlib import Path
 
+import pytest
+
 import minibots
 from minibots import kernels
+
+pytestmark = pytest.mark.unit
 
 PACKAGE = Path(minibots.__file__).parent
 

@@ -23,6 +23,8 @@ from minibots import seeding
 from minibots.cli import app
 from minibots.config import Config, builtin_scenarios, documented_defaults, load_config
 
+pytestmark = pytest.mark.cli
+
 CURVE_COLUMNS = ["run", "episode", "epsilon", "success_rate", "path_length_cm",
                  "no_failure_rate", "path_steps"]
 RUN_KEYS = {"run", "train_seed", "success_rate", "no_failure_rate", "truncation_rate",

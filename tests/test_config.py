@@ -16,6 +16,8 @@ from minibots.config import (Config, Scenario, apply_overrides, builtin_scenario
                              documented_defaults, dump_yaml, from_dict, load_config, to_dict)
 from minibots.errors import ConfigError, MinibotsError
 
+pytestmark = pytest.mark.unit
+
 
 def resolved(config: Config, dotted: str):
     node = config

@@ -17,6 +17,8 @@ from urllib.parse import unquote
 
 import pytest
 
+pytestmark = pytest.mark.unit
+
 ROOT = Path(__file__).resolve().parents[1]
 _IGNORED_DIRS = {".git", ".venv", "runs", "build", "dist", "__pycache__", ".pytest_cache"}
 

@@ -2,7 +2,11 @@
 
 import os
 
+import pytest
+
 from conftest import run_cli
+
+pytestmark = pytest.mark.cli
 
 
 def test_doctor_warm_reports_layer_and_cache():

@@ -25,6 +25,8 @@ from minibots.envs import MiniBotGymEnv, MiniBotsParallelEnv  # noqa: E402
 from minibots.errors import ConfigError  # noqa: E402
 from minibots.world import build_rules  # noqa: E402
 
+pytestmark = [pytest.mark.kernel, pytest.mark.fast]
+
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = {
     "a": {"scenario": "a"},

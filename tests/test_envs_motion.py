@@ -24,6 +24,8 @@ from minibots.motion.kernels import MOTION_STAT_COLUMNS, make_slots  # noqa: E40
 from minibots.world import build_rules, build_world_for  # noqa: E402
 from test_envs import rollout  # noqa: E402  (the grid env tests' seeded rollout)
 
+pytestmark = [pytest.mark.kernel, pytest.mark.fast]
+
 FAST = {"solver": {"dt_s": 5.0e-5}}   # physics.md 5.6: fine for rule tests, 5x cheaper
 SURROGATE_A = {"scenario": "a", "motion": {"model": "surrogate"}}
 

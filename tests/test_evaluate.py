@@ -24,6 +24,8 @@ from minibots.training import start_state, train
 from minibots.trajectories import NEIGHBOUR_BINS, record_runs
 from minibots.world import build_rules, build_world_for
 
+pytestmark = pytest.mark.kernel
+
 SQRT2 = math.sqrt(2)
 GOALS = [(11, 15), (15, 19), (19, 15), (15, 11)]  # scenario a (and every four-robot one)
 # Headings: 0 = +x, 1 = +x+y, 2 = +y, 3 = -x+y, 4 = -x, 5 = -x-y, 6 = -y, 7 = +x-y.

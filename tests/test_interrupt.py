@@ -15,6 +15,8 @@ import pytest
 
 from conftest import minibots_exe, run_cli
 
+pytestmark = pytest.mark.cli
+
 ROOT = Path(__file__).resolve().parents[1]
 # Scenario a, 2 runs: about 1.5 s of training on 2 threads once compiled.
 BUDGET = ["--set", "train.runs=2", "--set", "train.episodes=300000", "--set",

@@ -24,6 +24,8 @@ from minibots.config import from_dict  # noqa: E402
 from minibots.kernels import grid, intrinsics, learning, rng as krng  # noqa: E402
 from minibots.world import build_rules, build_world_for  # noqa: E402
 
+pytestmark = pytest.mark.kernel
+
 # A 2-robot scenario on a smaller board (20 cm): goals left of and below the zone, starts
 # crowded in the corner between them.
 DUO = {

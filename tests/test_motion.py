@@ -18,6 +18,8 @@ from minibots.motion.kernels import (MOTION_STAT_COLUMNS, begin_decisions, check
 from minibots.physics import batch as batch_module
 from minibots.world import build_rules, build_world_for
 
+pytestmark = pytest.mark.kernel
+
 FAST = {"solver": {"dt_s": 5e-5}}   # physics.md 5.6: +1.2 % speed, fine for rule tests
 
 

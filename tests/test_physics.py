@@ -17,6 +17,8 @@ from minibots.physics import oracles, reference
 from minibots.physics.batch import PATTERNS, RobotBatch
 from minibots.physics.params import Robot, pack
 
+pytestmark = [pytest.mark.kernel, pytest.mark.fast]
+
 W_NOM = 1050.0
 STEPS_2S = 200_000          # one decision at dt = 1e-5
 SETTLE = 50_000             # rates are averaged after 0.5 s (section 5)

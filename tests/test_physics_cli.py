@@ -17,6 +17,8 @@ from minibots.physics import layout as L
 from minibots.physics.output import TRAJECTORY_COLUMNS
 from minibots.physics.simulate import build_spec, simulate
 
+pytestmark = pytest.mark.cli
+
 PHYSICS = CONFIGS / "physics.yaml"
 CASE_KEYS = {"pattern", "omega_rad_s", "speed_mm_s", "vx_mm_s", "vy_mm_s", "yaw_rate_deg_s",
              "unloaded_share", "dx_um_mean", "dx_um_std", "dy_um_mean", "dy_um_std",

@@ -11,6 +11,8 @@ import pytest
 from minibots.config import Config
 from minibots.physics.simulate import build_spec, simulate
 
+pytestmark = pytest.mark.kernel
+
 
 def config(**control) -> Config:
     cfg = Config()

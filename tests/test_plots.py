@@ -15,6 +15,8 @@ from minibots import evaluate as ev
 from minibots import plots
 from minibots.cli import app
 
+pytestmark = pytest.mark.cli
+
 # A tiny budget that still solves scenario a (about a second of training).
 SOLVING = ["train.episodes=20000", "train.runs=2", "train.epsilon.every=4",
            "eval.episodes=50", "eval.curve_points=4"]

@@ -12,6 +12,8 @@ import pytest
 from minibots.config import load_config
 from minibots.training import train
 
+pytestmark = pytest.mark.kernel
+
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
 

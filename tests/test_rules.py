@@ -10,6 +10,8 @@ from minibots.kernels.grid import (COLLISION, IN_ZONE, OFF_BOARD, ON_OTHER_GOAL,
                                    encode_state, epsilon_at, joint_step, pair_distances)
 from minibots.world import build_rules, build_world_for
 
+pytestmark = pytest.mark.unit
+
 D = 30 * math.sqrt(2)  # the board diagonal of the shaped reward
 
 # Two robots: robot 0 heads for (11, 15), robot 1 for (19, 15).

@@ -18,6 +18,8 @@ from conftest import minibots_exe, run_cli
 from minibots.errors import MinibotsError
 from minibots.sweep import cell_id, load_sweep
 
+pytestmark = pytest.mark.cli
+
 ROOT = Path(__file__).resolve().parents[1]
 TINY = {"train.runs": 2, "train.episodes": 300, "train.epsilon.every": 1,
         "eval.episodes": 20, "eval.curve_points": 2}

@@ -12,6 +12,8 @@ from minibots.training import train
 from minibots.training.state import curve_episodes
 from minibots.world import build_rules, build_world_for
 
+pytestmark = [pytest.mark.kernel, pytest.mark.fast]
+
 TINY = {"scenario": "f", "train": {"episodes": 3000, "runs": 4, "seed": 7,
                                    "epsilon": {"every": 10}},
         "eval": {"episodes": 50, "curve_points": 0}}

@@ -15,6 +15,8 @@ from minibots import rundir
 from minibots.cli import app
 from test_evaluate import diagonal_first, make_run
 
+pytestmark = [pytest.mark.cli, pytest.mark.fast]
+
 BUDGET = sets(["scenario=a", "train.runs=1", "train.episodes=50", "eval.episodes=5",
                "eval.curve_points=0"])
 
