@@ -34,6 +34,7 @@ from .atomic import atomic_dir, atomic_file, check_not_working_dir, check_writab
 from .errors import MinibotsError
 from .evaluate import ALGORITHM_LABELS, CAUSE_LABELS, recording_file
 from .plots import DPI, _draw_board, load_recording, robot_colour
+from .rules import distance_class
 
 ANIMATION_SIZE = (8.0, 5.0)        # inches at plots.DPI: 800 x 500 pixels
 FPS = 5.0
@@ -45,7 +46,6 @@ OUT_FORMATS = (".gif", ".mp4")
 FRAME_NAME = "frame_{:04d}.png"
 EPISODE_CHOICES = ("first-success", "first-failure")
 # Distance classes of the nearest robot (method.md 4.2; a copy of minibots.world's).
-NEAR_CM, MEDIUM_CM = 6, 10
 DISTANCE_CLASSES = ("near", "medium", "far")
 GRADIENT_WORDS = {-1: "closer", 0: "same", 1: "farther"}
 FAILURE_COLOUR = "#c0392b"
@@ -106,11 +106,6 @@ class Episode:
     def failed(self, t: int) -> np.ndarray:
         """Robots that failed at step t (only the last step can have any)."""
         return np.array([bool(c) and t == self.steps for c in self.robot_causes])
-
-
-def distance_class(d2: np.ndarray) -> np.ndarray:
-    """NEAR / MEDIUM / FAR index of squared distances (cm^2), as minibots.world."""
-    return np.where(d2 <= NEAR_CM ** 2, 0, np.where(d2 <= MEDIUM_CM ** 2, 1, 2))
 
 
 def episode_states(xs: np.ndarray, ys: np.ndarray, arrival: np.ndarray,

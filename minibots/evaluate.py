@@ -37,11 +37,11 @@ from . import seeding
 from .atomic import check_writable, write_file
 from .config import Config, decision_seconds, load_config
 from .errors import MinibotsError
+from .rules import REPORTED_CAUSES as CAUSES
 
 REQUIRED_FILES = ("config.yaml", "tables.npz", "summary.json")
 RECORDING_FILE = "test_episodes.npz"
 RECORDING_VERSION = 1
-CAUSES = ("collision", "zone", "off_board", "other_goal", "step_limit")
 CAUSE_LABELS = {"collision": "collision", "zone": "zone", "off_board": "off board",
                 "other_goal": "other's goal", "step_limit": "step limit"}
 # Per-run quantity -> (CSV column stem, scale): rates to percent, paths as they are.
@@ -486,9 +486,9 @@ def recording_file(motion: str = "grid") -> str:
 
 def recording_arrays(ev: Evaluation) -> dict[str, np.ndarray]:
     """The test_episodes.npz arrays: the recording, the board geometry and provenance."""
-    from .world import BODY_DIAMETER_CM, build_world_for
-    from .kernels.grid import CAUSES as CAUSE_BITS
-    from .kernels.grid import ZONE
+    from .rules import BODY_DIAMETER_CM, ZONE
+    from .rules import CAUSES as CAUSE_BITS
+    from .world import build_world_for
 
     rec, c = ev.recording, ev.run.config
     if ev.motion != "grid":  # lockstep.Recorder arrays: centres (cm) once per decision

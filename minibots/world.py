@@ -9,15 +9,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .errors import ConfigError
-from .kernels.grid import (DOUBLE, DOUBLE_PAPER, FAR, FREE, MAX_START_DRAWS, MEDIUM, NEAR,
-                           OTHER_GOAL, OWN_GOAL, SINGLE, ZONE, Rules, World)
+from .kernels.grid import (DOUBLE, DOUBLE_PAPER, FREE, MAX_START_DRAWS, OTHER_GOAL, OWN_GOAL,
+                           SINGLE, ZONE, Rules, World)
+from .rules import BODY_DIAMETER_CM, distance_class
 
 if TYPE_CHECKING:   # types only: config.load_config checks geometry with this module
     from .config import Config, Scenario
 
-BODY_DIAMETER_CM = 5
 MAX_BOARD_CM = 1000
-NEAR_CM, MEDIUM_CM = 6, 10          # distance classes: (5, 6], (6, 10], > 10
 _RANGE = re.compile(r"^\s*(-?\d+(?:\.\d+)?)\s*(?:(?:\+-|±|\+/-)\s*(\d+(?:\.\d+)?))?\s*$")
 ALGORITHMS = {"single": SINGLE, "double": DOUBLE, "double_paper": DOUBLE_PAPER}
 
@@ -139,7 +138,7 @@ def build_world(scenario: Scenario) -> World:
     diagonal_cm = scenario.board_cm * math.sqrt(2.0)
     closeness = 1.0 - np.sqrt(d2) / diagonal_cm
     closeness[no_neighbour] = 0.0
-    dist_class = np.where(d2 <= NEAR_CM ** 2, NEAR, np.where(d2 <= MEDIUM_CM ** 2, MEDIUM, FAR))
+    dist_class = distance_class(d2)
     stride = 9 if n > 1 else 1
     return World(
         size=size, cell=cell,

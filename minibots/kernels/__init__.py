@@ -20,9 +20,10 @@ _HERE = Path(__file__).resolve().parent
 
 
 # The numba sources outside this package (tests/test_cache_key.py checks the list): the
-# recorder's and the motion models' kernels (cached in this folder) and the physics
-# kernels with what they fold in (cached apart, physics.jit).
-_OTHER_SOURCES = ("trajectories.py", "motion/kernels.py", "motion/surrogate.py",
+# rules' constants the kernels fold in, the recorder's and the motion models' kernels
+# (cached in this folder) and the physics kernels with what they fold in (cached apart,
+# physics.jit).
+_OTHER_SOURCES = ("rules.py", "trajectories.py", "motion/kernels.py", "motion/surrogate.py",
                   "physics/jit.py", "physics/layout.py", "physics/dynamics.py")
 
 

@@ -13,25 +13,9 @@ from numba import njit
 from .options import INLINE_JIT, JIT
 from .rng import below
 
-# Headings 0, 45, ..., 315 degrees (0 = +x, 90 = +y).
-ACTION_DX = np.array([1, 1, 0, -1, -1, -1, 0, 1], np.int64)
-ACTION_DY = np.array([0, 1, 1, 1, 0, -1, -1, -1], np.int64)
-N_ACTIONS = 8
-SQRT2 = np.sqrt(2.0)
-
-# Cell codes of World.cell, per robot.
-FREE, ZONE, OTHER_GOAL, OWN_GOAL = 0, 1, 2, 3
-
-# Failure causes (bit flags; an episode may have several).
-OFF_BOARD, IN_ZONE, ON_OTHER_GOAL, COLLISION, STEP_LIMIT = 1, 2, 4, 8, 16
-CAUSES = (("off_board", OFF_BOARD), ("zone", IN_ZONE), ("other_goal", ON_OTHER_GOAL),
-          ("collision", COLLISION), ("step_limit", STEP_LIMIT))
-
-# Distance classes of d_i (method.md 4.2) and the gradient signs.
-NEAR, MEDIUM, FAR = 0, 1, 2
-
-# Algorithms.
-SINGLE, DOUBLE, DOUBLE_PAPER = 0, 1, 2
+from ..rules import (ACTION_DX, ACTION_DY, CAUSES, COLLISION, DOUBLE, DOUBLE_PAPER,  # noqa: F401
+                     FAR, FREE, IN_ZONE, MEDIUM, N_ACTIONS, NEAR, OFF_BOARD, ON_OTHER_GOAL,
+                     OTHER_GOAL, OWN_GOAL, SINGLE, SQRT2, STEP_LIMIT, ZONE)
 
 _NON_NEGATIVE = np.int64(2**63 - 1)
 

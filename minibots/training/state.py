@@ -15,7 +15,7 @@ import numpy as np
 from .. import seeding
 from ..config import Config
 from ..errors import MinibotsError
-from ..kernels.grid import N_ACTIONS
+from ..rules import CAUSES, N_ACTIONS
 from ..kernels.learning import STAT_COLUMNS
 from ..world import build_world_for
 
@@ -68,7 +68,7 @@ def stats_to_rows(stats: np.ndarray, runs: list[int] | None = None) -> list[dict
             "path_length_cm": col["path_cm_sum"] / wins if wins else math.nan,
             "path_steps": col["path_steps_sum"] / wins if wins else math.nan,
         }
-        for cause in ("off_board", "zone", "other_goal", "collision", "step_limit"):
+        for cause, _ in CAUSES:
             row[f"{cause}_rate"] = col[cause] / n
         rows.append(row)
     return rows
