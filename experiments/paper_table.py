@@ -1,0 +1,57 @@
+"""The README's Table 2 at the paper's budget, from the committed compact results alone.
+
+    .venv/bin/python experiments/paper_table.py [experiments/results/paper] > table.md
+
+Every cell shows the runs finished so far (of 20): success (%) and path in cm (strict
+reading), then no failure (%) and path in moves (the paper's reading), mean ± std over
+runs, beside the paper's published Double / Single Q numbers.
+"""
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+PAPER = {  # scenario: (double success %, double path cm, single success %, single path cm)
+    "a": (100, 10.09, 100, 10.09), "b": (100, 15.59, 99.97, 15.94),
+    "c": (99.93, 27.94, 99.87, 28.17), "d": (100, 22.24, 99.99, 24.11),
+    "e": (100, 28.63, 99.97, 29.41), "f": (97.77, 32.15, 96.97, 33.71)}
+ALGORITHMS = {"double": "Double Q", "single": "Single Q"}
+
+
+def _pm(values, scale=1.0, digits=1):
+    values = [v * scale for v in values if v is not None]
+    if not values:
+        return "-"
+    return f"{np.mean(values):.{digits}f} ± {np.std(values):.{digits}f}"
+
+
+def cell_text(runs_dir: Path, total: int = 20) -> str:
+    docs = [json.loads(p.read_text()) for p in sorted(runs_dir.glob("run-*.json"))]
+    if not docs:
+        return "not run yet"
+    test = [d["test"] for d in docs]
+    count = f"{len(docs)} runs" if len(docs) == total else f"**{len(docs)} of {total} runs**"
+    return (f"{_pm([t['success_rate'] for t in test], 100)} / "
+            f"{_pm([t['path_length_cm'] for t in test], digits=2)} cm; "
+            f"{_pm([t['no_failure_rate'] for t in test], 100)} / "
+            f"{_pm([t['path_steps'] for t in test], digits=2)} moves ({count})")
+
+
+def main(root: Path) -> None:
+    print("| scenario | algorithm | paper: success % / path cm | minibots: success % / path "
+          "cm; no failure % / path moves (runs) | minibots, parked robots ignored |")
+    print("|---|---|---|---|---|")
+    for scenario, paper in PAPER.items():
+        for k, (algorithm, label) in enumerate(ALGORITHMS.items()):
+            cell = f"algorithm={algorithm},scenario={scenario}"
+            mine = cell_text(root / "table2" / "cells" / cell / "runs")
+            unparked = (cell_text(root / "table2_unparked" / "cells" / cell / "runs")
+                        if scenario in "cef" else "")
+            print(f"| {scenario} | {label} | {paper[2 * k]} / {paper[2 * k + 1]} | {mine} | "
+                  f"{unparked} |")
+
+
+if __name__ == "__main__":
+    main(Path(sys.argv[1] if len(sys.argv) > 1 else "experiments/results/paper"))
