@@ -59,6 +59,16 @@ def run_cli(*args: str, cwd: Path | None = None, timeout: float = 120,
                           cwd=cwd, timeout=timeout, env=env)
 
 
+def invoke_cli(*args, env: dict | None = None):
+    """Run a ``minibots`` command in this process through Typer's CliRunner (no numba
+    import per call, unlike run_cli); a click Result with exit_code, stdout and stderr."""
+    from typer.testing import CliRunner
+
+    from minibots.cli import app
+
+    return CliRunner().invoke(app, [str(a) for a in args], env=env)
+
+
 def sets(overrides: list[str]) -> list[str]:
     """``--set`` arguments of a list of KEY=VALUE strings."""
     return [a for o in overrides for a in ("--set", o)]

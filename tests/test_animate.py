@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from conftest import run_cli, sets, write_yaml
+from conftest import invoke_cli, run_cli, sets, write_yaml
 from minibots import animate as an
 from minibots import evaluate as ev
 from minibots.cli import app
@@ -31,12 +31,12 @@ def runs(tmp_path_factory):
     succeeds in 10 steps and whose run 1 always walks robot 3 off the board at step 2."""
     base = tmp_path_factory.mktemp("animate")
     trained = base / "trained"
-    proc = run_cli("train", "-c", write_yaml(base / "cfg.yaml", {"scenario": "a"}), "-o",
-                   trained, "-q", *sets(SOLVING))
-    assert proc.returncode == 0, proc.stderr
-    proc = run_cli("evaluate", "--run", trained, "--episodes", 20, "--record", 3, "--out",
-                   base / "table.csv")
-    assert proc.returncode == 0, proc.stderr
+    done = invoke_cli("train", "-c", write_yaml(base / "cfg.yaml", {"scenario": "a"}), "-o",
+                      trained, "-q", *sets(SOLVING))
+    assert done.exit_code == 0, done.output
+    done = invoke_cli("evaluate", "--run", trained, "--episodes", 20, "--record", 3, "--out",
+                      base / "table.csv")
+    assert done.exit_code == 0, done.output
     known = make_run(base / "known", [diagonal_first, off_board], starts=FIXED_STARTS)
     ev.write_recording(ev.evaluate([known], 2, None, 2)[0])
     return {"trained": trained, "known": known}
@@ -252,13 +252,13 @@ def surrogate_run(tmp_path_factory):
 
     base = tmp_path_factory.mktemp("animate_surrogate")
     run = base / "run"
-    proc = run_cli("train", "-c", write_yaml(base / "cfg.yaml", {"scenario": "a"}), "-o", run,
-                   "-q", *sets(TINY))
-    assert proc.returncode == 0, proc.stderr
-    proc = run_cli("evaluate", "--run", run, "--motion", "surrogate", "--record", 2,
-                   "--episodes", 2, "--out", base / "table.csv", "-q",
-                   *sets(["motion.max_decisions=15"]))
-    assert proc.returncode == 0, proc.stderr
+    done = invoke_cli("train", "-c", write_yaml(base / "cfg.yaml", {"scenario": "a"}), "-o",
+                      run, "-q", *sets(TINY))
+    assert done.exit_code == 0, done.output
+    done = invoke_cli("evaluate", "--run", run, "--motion", "surrogate", "--record", 2,
+                      "--episodes", 2, "--out", base / "table.csv", "-q",
+                      *sets(["motion.max_decisions=15"]))
+    assert done.exit_code == 0, done.output
     return run
 
 

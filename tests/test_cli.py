@@ -16,9 +16,8 @@ import numpy as np
 import pytest
 import yaml
 
-from typer.testing import CliRunner
-
 from conftest import CONFIGS, HEXA_SCENARIO, TINY, run_cli, sets, write_yaml
+from conftest import invoke_cli as invoke
 from minibots import seeding
 from minibots.cli import app
 from minibots.config import Config, builtin_scenarios, documented_defaults, load_config
@@ -32,11 +31,6 @@ RUN_KEYS = {"run", "train_seed", "success_rate", "no_failure_rate", "truncation_
 SUMMARY_KEYS = {"runs", "train_seconds", "episodes_per_second", "robot_steps_per_second",
                 "versions", "git_revision", "status"}
 STATES = 31 * 31 * 9  # a 30 cm board's lattice points x 9 neighbour classes (several robots)
-
-
-def invoke(*args, env: dict | None = None):
-    """Run the app in this process (no numba import per call); output captured."""
-    return CliRunner().invoke(app, [str(a) for a in args], env=env)
 
 
 def assert_clean_error(result, *fragments: str) -> str:

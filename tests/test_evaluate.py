@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from conftest import TINY, run_cli, sets, write_yaml
+from conftest import TINY, invoke_cli, run_cli, sets, write_yaml
 from minibots import evaluate as ev
 from minibots import seeding
 from minibots.cli import app
@@ -178,9 +178,9 @@ def test_table2_csv_end_to_end_with_known_numbers(tmp_path):
     run = make_run(tmp_path / "mixed", [diagonal_first, off_board], starts=FIXED_STARTS,
                    reward={"k": 2.0, "c": 0.25}, env={"move_order": "sequential"})
     out, per_run, md = tmp_path / "t" / "table.csv", tmp_path / "runs.csv", tmp_path / "t.md"
-    proc = run_cli("evaluate", "--run", run, "--episodes", 20, "--out", out,
-                   "--per-run", per_run, "--markdown", md, "--seed", 9)
-    assert proc.returncode == 0, proc.stderr
+    done = invoke_cli("evaluate", "--run", run, "--episodes", 20, "--out", out,
+                      "--per-run", per_run, "--markdown", md, "--seed", 9)
+    assert done.exit_code == 0, done.output
     with open(out, newline="") as fh:
         header = next(csv.reader(fh))
     assert header[:len(TABLE_HEAD)] == TABLE_HEAD
@@ -207,7 +207,7 @@ def test_table2_csv_end_to_end_with_known_numbers(tmp_path):
     assert [int(r["run_test_seed"]) for r in runs] == [
         seeding.run_seed(9, r, seeding.TEST) for r in (0, 1)]
 
-    assert "50.0 ± 50.0" in proc.stdout and "10.83 ± 0.00" in proc.stdout
+    assert "50.0 ± 50.0" in done.stdout and "10.83 ± 0.00" in done.stdout
     text = md.read_text()
     assert "| scenario | Single Q success (%) | Single Q path (cm) |" in text
     assert "| a | 50.0 ± 50.0 | 10.83 ± 0.00 |" in text

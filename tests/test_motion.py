@@ -152,42 +152,42 @@ def test_bad_motion_keys(key, value, message):
 
 
 def test_cli_evaluate_under_ode(tmp_path):
-    from conftest import CONFIGS, TINY, run_cli, sets
+    from conftest import CONFIGS, TINY, invoke_cli, sets
 
     run = tmp_path / "run"
-    done = run_cli("train", "--config", CONFIGS / "single.yaml", "--out", run, "-q",
-                   *sets(TINY))
-    assert done.returncode == 0, done.stderr
+    done = invoke_cli("train", "--config", CONFIGS / "single.yaml", "--out", run, "-q",
+                      *sets(TINY))
+    assert done.exit_code == 0, done.output
     out = tmp_path / "ode.csv"
-    done = run_cli("evaluate", "--run", run, "--out", out, "--motion", "ode", "--episodes",
-                   "2", "-q", *sets(["robot.solver.dt_s=5e-5", "motion.max_decisions=3"]))
-    assert done.returncode == 0, done.stderr
+    done = invoke_cli("evaluate", "--run", run, "--out", out, "--motion", "ode", "--episodes",
+                      "2", "-q", *sets(["robot.solver.dt_s=5e-5", "motion.max_decisions=3"]))
+    assert done.exit_code == 0, done.output
     import csv
 
     rows = list(csv.DictReader(out.open()))
     assert len(rows) == 1 and rows[0]["motion"] == "ode" and rows[0]["test_episodes"] == "2"
     assert {"time_to_goal_s_mean", "decisions_mean"} <= set(rows[0])
     assert "on ode: time to goal" in done.stdout
-    done = run_cli("evaluate", "--run", run, "--out", out, "--motion", "surrogate",
-                   "--episodes", "3", "--record", "2", "-q", "--overwrite",
-                   *sets(["motion.max_decisions=30"]))
-    assert done.returncode == 0, done.stderr
+    done = invoke_cli("evaluate", "--run", run, "--out", out, "--motion", "surrogate",
+                      "--episodes", "3", "--record", "2", "-q", "--overwrite",
+                      *sets(["motion.max_decisions=30"]))
+    assert done.exit_code == 0, done.output
     with np.load(run / "test_episodes_surrogate.npz") as rec:
         assert rec["xs"].shape[:2] == (2, 2) and str(rec["motion"]) == "surrogate"
         assert (rec["steps"] >= 1).all() and np.isfinite(rec["xs"][:, :, 0]).all()
     png = tmp_path / "paths.png"
-    done = run_cli("plot", "trajectories", run, "--out", png, "--motion", "surrogate",
-                   "--episodes", "2")
-    assert done.returncode == 0 and png.stat().st_size > 10_000, done.stderr
+    done = invoke_cli("plot", "trajectories", run, "--out", png, "--motion", "surrogate",
+                      "--episodes", "2")
+    assert done.exit_code == 0 and png.stat().st_size > 10_000, done.output
     for args, message in [
         (["--motion", "rk4"], "error: --motion = 'rk4': expected grid, surrogate or ode"),
         (["--motion", "ode", "--set", "reward.k=3"], "error: --set reward.k: evaluate may "
                                                      "change only robot.*, motion.*"),
         (["--motion", "ode", "--set", "motion.check_s=0.003"], "error: motion.check_s"),
     ]:
-        done = run_cli("evaluate", "--run", run, "--out", tmp_path / "x.csv", "--episodes",
-                       "1", "-q", *args)
-        assert done.returncode == 2 and done.stderr.startswith(message), done.stderr
+        done = invoke_cli("evaluate", "--run", run, "--out", tmp_path / "x.csv",
+                          "--episodes", "1", "-q", *args)
+        assert done.exit_code == 2 and done.stderr.startswith(message), done.output
         assert len(done.stderr.strip().splitlines()) == 1
 
 
@@ -275,21 +275,21 @@ def test_straight_to_goal_under_surrogate():
 
 
 def test_cli_calibrate_and_surrogate_checks(tmp_path):
-    from conftest import CONFIGS, run_cli, sets
+    from conftest import CONFIGS, invoke_cli, sets
 
     out = tmp_path / "cal.yaml"
-    done = run_cli("calibrate", "--config", CONFIGS / "physics.yaml", "--out", out, "-q",
-                   "--robots", "2", "--decisions", "1", *sets(["robot.solver.dt_s=5e-5"]))
-    assert done.returncode == 0, done.stderr
+    done = invoke_cli("calibrate", "--config", CONFIGS / "physics.yaml", "--out", out, "-q",
+                      "--robots", "2", "--decisions", "1", *sets(["robot.solver.dt_s=5e-5"]))
+    assert done.exit_code == 0, done.output
     from minibots.motion import calibrate as cal
 
     doc = cal.load(out)
     assert doc["situations"]["translate"]["samples"] == 2
     assert 2.5 < doc["situations"]["translate"]["forward_mm"]["mean"] < 3.5
-    done = run_cli("calibrate", "--config", CONFIGS / "physics.yaml", "--out", out, "-q",
-                   "--robots", "1")
-    assert done.returncode == 2 and done.stderr == ("error: --robots = 1: expected at least "
-                                                    "2 per situation\n")
+    done = invoke_cli("calibrate", "--config", CONFIGS / "physics.yaml", "--out", out, "-q",
+                      "--robots", "1")
+    assert done.exit_code == 2 and done.stderr == ("error: --robots = 1: expected at least "
+                                                   "2 per situation\n")
     # a robot the shipped calibration does not describe
     from minibots.motion.surrogate import SurrogateMover
 

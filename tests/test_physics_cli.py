@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 
 import numpy as np
 import pandas as pd
@@ -97,8 +96,9 @@ def test_simulate_help_explains_every_option():
     names = {o.opts[0] for o in options}
     assert {"--config", "--out", "--set", "--pattern", "--omega", "--seconds", "--robots",
             "--noise", "--dt", "--heading", "--sample-hz", "--overwrite"} <= names
-    proc = run_cli("simulate", "--help", env={**os.environ, "COLUMNS": "250", "NO_COLOR": "1"})
-    assert proc.returncode == 0
+    result = CliRunner().invoke(app, ["simulate", "--help"],
+                                env={"COLUMNS": "250", "NO_COLOR": "1"})
+    assert result.exit_code == 0, result.output
     for option in options:
         assert option.help and option.help.strip(), option.opts[0]
 

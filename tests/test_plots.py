@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from conftest import run_cli, sets, write_yaml
+from conftest import invoke_cli, run_cli, sets, write_yaml
 from minibots import evaluate as ev
 from minibots import plots
 from minibots.cli import app
@@ -24,24 +24,24 @@ SOLVING = ["train.episodes=20000", "train.runs=2", "train.epsilon.every=4",
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    """Double and single Q on scenario a, trained and evaluated by the console script."""
+    """Double and single Q on scenario a, trained and evaluated by the command line."""
     base = tmp_path_factory.mktemp("plots")
     cfg = write_yaml(base / "cfg.yaml", {"scenario": "a"})
     made = {}
     for algorithm in ("double", "single"):
         out = base / algorithm
-        proc = run_cli("train", "-c", cfg, "-o", out, "-q",
-                       *sets(SOLVING + [f"algorithm={algorithm}"]))
-        assert proc.returncode == 0, proc.stderr
+        done = invoke_cli("train", "-c", cfg, "-o", out, "-q",
+                          *sets(SOLVING + [f"algorithm={algorithm}"]))
+        assert done.exit_code == 0, done.output
         made[algorithm] = out
-    proc = run_cli("evaluate", "--run", made["double"], "--run", made["single"],
-                   "--episodes", 100, "--record", 6, "--out", base / "table.csv")
-    assert proc.returncode == 0, proc.stderr
+    done = invoke_cli("evaluate", "--run", made["double"], "--run", made["single"],
+                      "--episodes", 100, "--record", 6, "--out", base / "table.csv")
+    assert done.exit_code == 0, done.output
     made["table"] = base / "table.csv"
     return made
 
 
-def invoke(*args) -> "object":
+def invoke(*args) -> object:
     return CliRunner().invoke(app, ["plot", *map(str, args)])
 
 
@@ -62,6 +62,7 @@ def assert_image(path: Path, size_in: tuple[float, float]) -> np.ndarray:
 
 def test_curves(runs, tmp_path):
     out = tmp_path / "fig" / "curves.png"   # a missing parent is created
+    # Once through the console script: the installed `minibots plot` itself.
     proc = run_cli("plot", "curves", runs["double"], runs["single"], "--out", out)
     assert proc.returncode == 0, proc.stderr
     assert f"wrote {out}" in proc.stdout

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import yaml
 
-from conftest import minibots_exe, run_cli
+from conftest import invoke_cli, minibots_exe, run_cli
 from minibots.errors import MinibotsError
 from minibots.sweep import cell_id, load_sweep
 
@@ -88,18 +88,17 @@ def test_command_line_overrides_every_cell_but_not_its_own_keys(tmp_path):
 ])
 def test_bad_sweep_files_exit_2(tmp_path, data, message):
     path = write_sweep(tmp_path / "s.yaml", **data)
-    result = run_cli(*["sweep", "--config", str(path), "--out", str(tmp_path / "out")])
-    assert result.returncode == 2
-    assert message in result.stderr and "Traceback" not in result.stderr
+    result = invoke_cli("sweep", "--config", path, "--out", tmp_path / "out")
+    assert result.exit_code == 2, result.output
+    assert message in result.stderr and "Traceback" not in result.output
     assert not (tmp_path / "out").exists()
 
 
 def test_local_sweep_resume_and_rows_equal_evaluate(tmp_path):
     path = write_sweep(tmp_path / "s.yaml", grid={"reward.k": [0.5, 1], "reward.c": [2]})
     out = tmp_path / "out"
-    first = run_cli(*["sweep", "--config", str(path), "--out", str(out), "--workers", "2",
-                     "--quiet"])
-    assert first.returncode == 0, first.stderr
+    first = invoke_cli("sweep", "--config", path, "--out", out, "--workers", "2", "--quiet")
+    assert first.exit_code == 0, first.output
     assert "4 runs trained; 2 cells completed now, 0 were complete, 0 failed" in first.stdout
     table = rows(out)
     assert [r["cell"] for r in table] == ["reward.k=0.5,reward.c=2", "reward.k=1,reward.c=2"]
@@ -107,15 +106,15 @@ def test_local_sweep_resume_and_rows_equal_evaluate(tmp_path):
                                                                  ("1", "1.0", "2.0")]
     # The row is what `minibots evaluate` says about the cell's run directory.
     cell = out / "cells" / table[0]["cell"] / "run"
-    evaluated = run_cli(*["evaluate", "--run", str(cell), "--episodes", "20", "--record", "0",
-                         "--out", str(tmp_path / "t2.csv")])
-    assert evaluated.returncode == 0, evaluated.stderr
+    evaluated = invoke_cli("evaluate", "--run", cell, "--episodes", "20", "--record", "0",
+                           "--out", tmp_path / "t2.csv")
+    assert evaluated.exit_code == 0, evaluated.output
     with open(tmp_path / "t2.csv") as fh:
         again = next(csv.DictReader(fh))
     for key in ("success_rate_mean", "no_failure_rate_mean", "zone_rate_mean", "runs"):
         assert again[key] == table[0][key]
     before = (out / "sweep.csv").read_text()
-    second = run_cli(*["sweep", "--config", str(path), "--out", str(out), "--quiet"])
+    second = invoke_cli("sweep", "--config", path, "--out", out, "--quiet")
     assert "0 runs trained; 0 cells completed now, 2 were complete" in second.stdout
     assert (out / "sweep.csv").read_text() == before
 
@@ -148,10 +147,10 @@ def test_a_cell_failing_while_it_runs_is_reported_and_the_others_finish(tmp_path
 def test_changed_sweep_refuses_the_old_directory(tmp_path):
     path = write_sweep(tmp_path / "s.yaml", grid={"reward.k": [1]})
     out = tmp_path / "out"
-    assert run_cli(*["sweep", "--config", str(path), "--out", str(out), "--quiet"]).returncode == 0
+    assert invoke_cli("sweep", "--config", path, "--out", out, "--quiet").exit_code == 0
     write_sweep(path, grid={"reward.k": [1]}, set={**TINY, "train.episodes": 400})
-    result = run_cli(*["sweep", "--config", str(path), "--out", str(out), "--quiet"])
-    assert result.returncode == 2 and "pass a new --out" in result.stderr
+    result = invoke_cli("sweep", "--config", path, "--out", out, "--quiet")
+    assert result.exit_code == 2 and "pass a new --out" in result.stderr
 
 
 def _kill_mid_sweep(cmd, out, runs_at_least):
@@ -192,7 +191,7 @@ def _resumes_with_only_the_missing_runs(tmp_path, extra_args):
                                                           for c in grid["reward.c"])
     assert not [p for p in out.rglob(".*")]   # no temporary leftovers
     reference = tmp_path / "reference"
-    run_cli(*["sweep", "--config", str(path), "--out", str(reference), "--quiet"])
+    assert invoke_cli("sweep", "--config", path, "--out", reference, "--quiet").exit_code == 0
     assert (out / "sweep.csv").read_text() == (reference / "sweep.csv").read_text()
 
 
@@ -260,7 +259,7 @@ def test_dask_cluster_gives_the_local_sweep_csv(tmp_path, dask_cluster):
                                                     {"algorithm": "single"}],
                        grid={"reward.k": [0.5, 5]})
     local, remote = tmp_path / "local", tmp_path / "remote"
-    assert run_cli(*["sweep", "--config", str(path), "--out", str(local), "--quiet"]).returncode == 0
+    assert invoke_cli("sweep", "--config", path, "--out", local, "--quiet").exit_code == 0
     result = run_cli(*["sweep", "--config", str(path), "--out", str(remote), "--scheduler",
                       dask_cluster, "--quiet"])
     assert result.returncode == 0, result.stderr
@@ -329,26 +328,26 @@ def test_compact_results_alone_give_evaluate_and_the_figures(tmp_path):
     test in one line, and the figures are drawn from them."""
     path = write_sweep(tmp_path / "s.yaml", grid={"reward.k": [1]})
     out = tmp_path / "out"
-    assert run_cli(*["sweep", "--config", str(path), "--out", str(out), "--quiet",
-                     "--no-tables"]).returncode == 0
+    assert invoke_cli("sweep", "--config", path, "--out", out, "--quiet",
+                      "--no-tables").exit_code == 0
     cell = out / "cells" / "reward.k=1" / "run"
     assert not (cell / "tables.npz").exists() and not list(out.rglob("*.tables.npy"))
     runs = sorted(p.name for p in (cell.parent / "runs").iterdir())
     assert runs == ["run-000.json", "run-000.npz", "run-001.json", "run-001.npz"]
     assert max((cell.parent / "runs" / r).stat().st_size for r in runs) < 100_000
     table = tmp_path / "t2.csv"
-    again = run_cli(*["evaluate", "--run", str(cell), "--episodes", "20", "--out", str(table)])
-    assert again.returncode == 0, again.stderr
+    again = invoke_cli("evaluate", "--run", cell, "--episodes", "20", "--out", table)
+    assert again.exit_code == 0, again.output
     with open(table) as fh:
         row = next(csv.DictReader(fh))
     for key in ("success_rate_mean", "no_failure_rate_mean", "path_steps_mean", "runs"):
         assert row[key] == rows(out)[0][key]
-    other = run_cli(*["evaluate", "--run", str(cell), "--episodes", "30", "--out",
-                      str(tmp_path / "t3.csv")])
-    assert other.returncode == 2 and "compact results without Q tables" in other.stderr
+    other = invoke_cli("evaluate", "--run", cell, "--episodes", "30", "--out",
+                       tmp_path / "t3.csv")
+    assert other.exit_code == 2 and "compact results without Q tables" in other.stderr
     assert other.stderr.count("\n") == 1 and not (tmp_path / "t3.csv").exists()
     for figure in (["curves", str(cell)], ["trajectories", str(cell)],
                    ["neighbours", str(cell)]):
-        done = run_cli(*["plot", *figure, "--out", str(tmp_path / f"{figure[0]}.png")])
-        assert done.returncode == 0, done.stderr
+        done = invoke_cli("plot", *figure, "--out", tmp_path / f"{figure[0]}.png")
+        assert done.exit_code == 0, done.output
         assert (tmp_path / f"{figure[0]}.png").stat().st_size > 10_000
