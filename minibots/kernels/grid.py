@@ -171,6 +171,28 @@ def _place(world, i, px, py):
 
 
 @njit(**INLINE_JIT)
+def _stay(x, y, i, new_x, new_y, fail, arrived, step_len):
+    """Robot i where it stands, before its move (if any): no failure, no arrival."""
+    new_x[i] = x[i]
+    new_y[i] = y[i]
+    fail[i] = 0
+    arrived[i] = False
+    step_len[i] = 0.0
+
+
+@njit(**INLINE_JIT)
+def _move(world, x, y, i, action, new_x, new_y, fail, arrived, step_len):
+    """Robot i's step by its action: the new point, step length, failures and arrival."""
+    a = index(action)
+    new_x[i] = x[i] + ACTION_DX[a]
+    new_y[i] = y[i] + ACTION_DY[a]
+    step_len[i] = SQRT2 if a % 2 == 1 else 1.0
+    f, arr = _place(world, i, new_x[i], new_y[i])
+    fail[i] |= f  # keeps a collision flagged by a robot that moved earlier
+    arrived[i] = arr
+
+
+@njit(**INLINE_JIT)
 def joint_step(world, rules, x, y, parked, d2_old, g_old, actions, order,
                new_x, new_y, fail, arrived, d2_new, g_new, step_len, reward):
     """One joint step of all unparked robots; returns whether any robot failed.
@@ -183,24 +205,19 @@ def joint_step(world, rules, x, y, parked, d2_old, g_old, actions, order,
     """
     n = x.shape[0]
     cd2 = rules.collision_d2
-    for i in range(n):
-        new_x[i] = x[i]
-        new_y[i] = y[i]
-        fail[i] = 0
-        arrived[i] = False
-        step_len[i] = 0.0
-    for m in range(n):
-        i = index(order[m] if rules.sequential else m)
-        if parked[i]:
-            continue
-        a = index(actions[i])
-        new_x[i] = x[i] + ACTION_DX[a]
-        new_y[i] = y[i] + ACTION_DY[a]
-        step_len[i] = SQRT2 if a % 2 == 1 else 1.0
-        f, arr = _place(world, i, new_x[i], new_y[i])
-        fail[i] |= f  # keeps a collision flagged by a robot that moved earlier
-        arrived[i] = arr
-        if rules.sequential:
+    if not rules.sequential:   # each robot stays or moves, in one pass
+        for i in range(n):
+            _stay(x, y, i, new_x, new_y, fail, arrived, step_len)
+            if not parked[i]:
+                _move(world, x, y, i, actions[i], new_x, new_y, fail, arrived, step_len)
+    else:   # all stay, then move one at a time in order, checked against the others
+        for i in range(n):
+            _stay(x, y, i, new_x, new_y, fail, arrived, step_len)
+        for m in range(n):
+            i = index(order[m])
+            if parked[i]:
+                continue
+            _move(world, x, y, i, actions[i], new_x, new_y, fail, arrived, step_len)
             # Checked against the others' current positions (moved or not yet).
             for j in range(n):
                 if j == i or not _counts(parked, i, j, rules.parked_obstacles):

@@ -182,27 +182,23 @@ def _play(q, world, rules, rng, buf, eps, learn):
             if not (parked[i] or any_fail or arrived[i]):
                 state_new[i] = encode_state(world, nx[i], ny[i], d2n[i], gn[i])
                 _prefetch_rows(q, i, state_new[i])
-        for i in range(n):
-            if parked[i]:
-                continue
-            robot_steps += 1
-            diag = step_len[i] > 1.0
-            if diag:
-                diagonal[i] += 1
-            else:
-                straight[i] += 1
-            terminal = any_fail or arrived[i]
-            rew = reward[i]
-            if last and not terminal and rules.truncation_fail:
-                rew = -rules.L
-                terminal = True
-            s2 = state_new[i]
-            if learn:
-                disc = gamma_diagonal if diag else rules.gamma
-                update(q, rules, i, state[i], action[i], rew, s2, terminal, disc, rng)
-            state[i] = s2
-            g[i] = gn[i]
-        for i in range(n):
+        for i in range(n):   # learn, then take the step (robot i's update reads no x, d2)
+            if not parked[i]:
+                robot_steps += 1
+                diag = step_len[i] > 1.0
+                diagonal[i] += diag     # counts without a branch on the heading
+                straight[i] += 1 - diag
+                terminal = any_fail or arrived[i]
+                rew = reward[i]
+                if last and not terminal and rules.truncation_fail:
+                    rew = -rules.L
+                    terminal = True
+                s2 = state_new[i]
+                if learn:
+                    disc = gamma_diagonal if diag else rules.gamma
+                    update(q, rules, i, state[i], action[i], rew, s2, terminal, disc, rng)
+                state[i] = s2
+                g[i] = gn[i]
             x[i] = nx[i]
             y[i] = ny[i]
             d2[i] = d2n[i]
