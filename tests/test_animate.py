@@ -196,7 +196,7 @@ def test_states_and_rewards_are_the_kernels(runs):
     from minibots.kernels.grid import ACTION_DX, ACTION_DY
     from minibots import world
 
-    assert (an.NEAR_CM, an.MEDIUM_CM) == (world.NEAR_CM, world.MEDIUM_CM)
+    assert an.distance_class is world.distance_class   # one copy of the distance rules
     heading = {(int(dx), int(dy)): a for a, (dx, dy) in enumerate(zip(ACTION_DX, ACTION_DY))}
     checked = 0
     for run_dir in (runs["trained"], runs["known"]):
