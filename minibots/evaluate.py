@@ -168,7 +168,8 @@ def load_run(path: str | Path) -> LoadedRun:
     from .rundir import load_summary
 
     summary = load_summary(path, complete=True) if (path / "summary.json").is_file() else {}
-    compact = summary.get("tables") is False   # a sweep cell assembled from compact results
+    # A sweep cell assembled from compact results whose tables are not on this machine.
+    compact = "compact_results" in summary and not (path / "tables.npz").is_file()
     for name in REQUIRED_FILES:
         if compact and name == "tables.npz":
             continue

@@ -149,7 +149,6 @@ def summary(result: TrainResult, status: str = "complete") -> dict:
         "numba_threads": _numba_threads(),
         "versions": versions(),
         "git_revision": git_revision(),
-        "tables": result.q is not None,
     }
 
 
@@ -159,10 +158,11 @@ def _numba_threads() -> int:
     return numba.get_num_threads()
 
 
-def _write_results(where: Path, result: TrainResult) -> dict:
+def _write_results(where: Path, result: TrainResult, compact_results: str | None = None) -> dict:
     """tables.npz (unless result.q is None: a sweep cell assembled from compact results
-    whose tables are gone), curve.csv, then summary.json of a finished training; returns
-    the summary."""
+    whose tables are gone), curve.csv, then summary.json of a finished training (naming
+    the folder of the compact results it was assembled from, if any); returns the
+    summary."""
     q = result.q
     if q is not None:
         arrays = {"q": q[..., 0, :]} if q.shape[3] == 1 else {"q_a": q[..., 0, :],
@@ -175,17 +175,22 @@ def _write_results(where: Path, result: TrainResult) -> dict:
         writer.writeheader()
         writer.writerows(result.curve)
     doc = summary(result)
+    if compact_results is not None:
+        doc["compact_results"] = compact_results
     write_file(where / "summary.json", json.dumps(doc, indent=2) + "\n")
     return doc
 
 
-def write_run(out: Path, result: TrainResult, overwrite: bool = False) -> dict:
-    """Write a finished training's run directory in one atomic step; returns the summary."""
+def write_run(out: Path, result: TrainResult, overwrite: bool = False,
+              compact_results: str | None = None) -> dict:
+    """Write a finished training's run directory in one atomic step; returns the summary.
+    ``compact_results``: the folder (relative to it) of the compact results it is made of,
+    which then stand in for tables.npz where it is missing (a committed sweep cell)."""
     out = Path(out)
     check_destination(out, overwrite)
     with atomic_dir(out) as tmp:
         (tmp / "config.yaml").write_text(dump_yaml(result.config))
-        return _write_results(tmp, result)
+        return _write_results(tmp, result, compact_results)
 
 
 def check_space(out: Path, table_bytes: int) -> None:

@@ -139,7 +139,7 @@ def assemble_cell(out: Path, cell: Cell, docs: dict[int, dict]) -> dict:
         episodes_done=config.train.episodes,
         train_seconds=sum(docs[r]["train_seconds"] for r in runs))
     run_path = where / "run"
-    write_run(run_path, result, overwrite=True)
+    write_run(run_path, result, overwrite=True, compact_results="../runs")
     loaded = LoadedRun(path=run_path, config=config, q=None, summary=load_summary(run_path))
     ev = Evaluation(run=loaded, seed=master_test_seed(config), episodes=config.eval.episodes,
                     rows=result.test)

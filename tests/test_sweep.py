@@ -37,6 +37,7 @@ def rows(out: Path) -> list[dict]:
         return list(csv.DictReader(fh))
 
 
+@pytest.mark.fast
 def test_cells_are_the_product_of_cells_and_grid(tmp_path):
     sweep = load_sweep(write_sweep(tmp_path / "s.yaml", cells=[{"algorithm": "double"},
                                                                 {"algorithm": "single"}],
@@ -49,6 +50,7 @@ def test_cells_are_the_product_of_cells_and_grid(tmp_path):
     assert (last.algorithm, last.reward.k, last.reward.c, last.train.runs) == ("single", 1, 2, 2)
 
 
+@pytest.mark.fast
 def test_profiles_and_their_when_rules(tmp_path):
     path = write_sweep(tmp_path / "s.yaml", set={}, cells=[{"algorithm": "double"},
                                                            {"algorithm": "single"}],
@@ -72,6 +74,7 @@ def test_profiles_and_their_when_rules(tmp_path):
         load_sweep(path, "huge")
 
 
+@pytest.mark.fast
 def test_command_line_overrides_every_cell_but_not_its_own_keys(tmp_path):
     path = write_sweep(tmp_path / "s.yaml", grid={"train.runs": [1, 3]},
                        profiles={"quick": {"set": {"train.episodes": 500}}})
@@ -80,6 +83,7 @@ def test_command_line_overrides_every_cell_but_not_its_own_keys(tmp_path):
             for c in sweep.cells] == [(700, 1, 2.0), (700, 3, 2.0)]
 
 
+@pytest.mark.fast
 @pytest.mark.parametrize("data, message", [
     ({"grid": {"reward.k": [1]}, "bogus": 1}, "unknown key 'bogus'"),
     ({"grid": {"reward.k": 1}}, "grid.reward.k = 1: expected a non-empty list"),
@@ -199,6 +203,7 @@ def test_killed_local_sweep_trains_only_the_missing_runs(tmp_path):
     _resumes_with_only_the_missing_runs(tmp_path, ["--workers", "1"])
 
 
+@pytest.mark.fast
 def test_runs_grouped_differently_give_identical_results(tmp_path):
     """Runs 0-2 trained together, alone, or as 0 and 1-2: the same tables, test rows and
     learning-curve rows, run by run."""
@@ -322,15 +327,19 @@ def _cmdline(proc_dir: Path) -> bytes:
         return b""
 
 
-def test_compact_results_alone_give_evaluate_and_the_figures(tmp_path):
-    """A sweep without tables (--no-tables): every cell's run directory is assembled from
-    compact results; evaluate reports their final test (the sweep's row), refuses another
-    test in one line, and the figures are drawn from them."""
+@pytest.mark.parametrize("tables", ["--no-tables", "--tables"])
+def test_compact_results_alone_give_evaluate_and_the_figures(tmp_path, tables):
+    """A sweep without tables (--no-tables), or whose cell tables are not committed (here:
+    deleted): every cell's run directory is assembled from compact results; evaluate
+    reports their final test (the sweep's row), refuses another test in one line, and the
+    figures are drawn from them."""
     path = write_sweep(tmp_path / "s.yaml", grid={"reward.k": [1]})
     out = tmp_path / "out"
     assert invoke_cli("sweep", "--config", path, "--out", out, "--quiet",
-                      "--no-tables").exit_code == 0
+                      tables).exit_code == 0
     cell = out / "cells" / "reward.k=1" / "run"
+    assert (cell / "tables.npz").exists() == (tables == "--tables")
+    (cell / "tables.npz").unlink(missing_ok=True)   # as in a clone of the committed results
     assert not (cell / "tables.npz").exists() and not list(out.rglob("*.tables.npy"))
     runs = sorted(p.name for p in (cell.parent / "runs").iterdir())
     assert runs == ["run-000.json", "run-000.npz", "run-001.json", "run-001.npz"]
