@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help install demo test test-all bench reproduce reproduce-check defaults clean
+.PHONY: help install demo test test-fast test-all bench reproduce reproduce-check defaults clean
 
 help:  ## Show this help
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*## "}; {printf "  make %-10s %s\n", $$1, $$2}'
@@ -26,6 +26,9 @@ demo: $(STAMP)  ## Train scenario a (8 runs, 20,000 episodes), print Table 2, dr
 
 test: $(STAMP)  ## Run the test suite without the slow reproduction checks
 	$(BIN)/pytest -m "not slow" -q
+
+test-fast: $(STAMP)  ## The edit-run loop: every unit test and the quick kernel and cli ones (under a minute)
+	$(BIN)/pytest -m "(unit or fast) and not slow" -q
 
 test-all: $(STAMP)  ## Run every test, the slow reproduction checks included
 	$(BIN)/pytest -q

@@ -22,7 +22,7 @@ from minibots import seeding
 from minibots.cli import app
 from minibots.config import Config, builtin_scenarios, documented_defaults, load_config
 
-pytestmark = pytest.mark.cli
+pytestmark = [pytest.mark.cli, pytest.mark.fast]
 
 CURVE_COLUMNS = ["run", "episode", "epsilon", "success_rate", "path_length_cm",
                  "no_failure_rate", "path_steps"]

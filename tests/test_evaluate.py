@@ -103,6 +103,7 @@ def run_rows(run_dir: Path, episodes: int, seed=None, record=0):
 
 # ------------------------------------------------------------------ known policies
 
+@pytest.mark.fast
 def test_known_policy_with_fixed_starts_gives_exact_numbers(tmp_path):
     run = make_run(tmp_path / "fixed", [diagonal_first], starts=FIXED_STARTS)
     row = ev.table_row(run_rows(run, 40))
@@ -114,6 +115,7 @@ def test_known_policy_with_fixed_starts_gives_exact_numbers(tmp_path):
     assert all(row[f"{c}_rate_mean"] == 0.0 for c in ev.CAUSES)
 
 
+@pytest.mark.fast
 @pytest.mark.parametrize("algorithm", ["single", "double"])
 def test_known_policy_in_scenario_a(tmp_path, algorithm):
     run = make_run(tmp_path / algorithm, [diagonal_first], algorithm)
@@ -143,6 +145,7 @@ def test_failure_breakdown_of_known_policies(tmp_path):
 
 # ------------------------------------------------------------------ aggregation and CSV
 
+@pytest.mark.fast
 def test_aggregate_units_and_population_std():
     rows = [{"success_rate": 0.2, "no_failure_rate": 0.5, "truncation_rate": 0.3,
              "path_length_cm": 10.0, "path_steps": 8.0},
@@ -172,6 +175,7 @@ def read_csv(path: Path) -> list[dict]:
         return list(csv.DictReader(fh))
 
 
+@pytest.mark.fast
 def test_table2_csv_end_to_end_with_known_numbers(tmp_path):
     """Run 0 always succeeds (10 moves, 8 + 2 sqrt 2 cm), run 1 always walks off the
     board: mean 50 %, population std 50 %, path from run 0 only."""
@@ -371,6 +375,7 @@ def listing(directory: Path) -> set[str]:
     return {str(p.relative_to(directory)) for p in directory.rglob("*")}
 
 
+@pytest.mark.fast
 @pytest.mark.parametrize("case", CASES)
 def test_bad_run_directory_exits_2_and_writes_nothing(tmp_path, pristine, case):
     good = copy_run(pristine, tmp_path / "good")
@@ -388,6 +393,7 @@ def test_bad_run_directory_exits_2_and_writes_nothing(tmp_path, pristine, case):
     assert listing(tmp_path) == before, "something was written"
 
 
+@pytest.mark.fast
 def test_missing_run_directory_and_bad_options(tmp_path, pristine):
     runner = CliRunner()
     base = ["evaluate", "--out", str(tmp_path / "t.csv")]
@@ -425,6 +431,7 @@ def test_evaluate_a_trained_run_through_the_console_script(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["cfg.yaml", "run", "t.csv"]
 
 
+@pytest.mark.fast
 def test_every_evaluate_and_plot_option_has_help_text():
     import typer
 

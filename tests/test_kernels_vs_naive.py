@@ -61,6 +61,7 @@ def make_config(scenario, step_cost="per_cm", gradient="new", move_order="simult
 
 # ------------------------------------------------------------------------- geometry
 
+@pytest.mark.fast
 @pytest.mark.parametrize("scenario", ["a", "f", "single", "duo"])
 def test_naive_world_matches_world_arrays(scenario):
     """The twin's own reading of the scenario agrees with the kernel's World."""
@@ -79,12 +80,14 @@ def test_naive_world_matches_world_arrays(scenario):
                     assert grid.encode_state(world, x, y, d2, g) == naive.encode(w, x, y, d2, g)
 
 
+@pytest.mark.fast
 def test_headings():
     assert [naive.heading(a) for a in range(8)] == list(zip(grid.ACTION_DX, grid.ACTION_DY))
 
 
 # ------------------------------------------------------------------------------ rng
 
+@pytest.mark.fast
 def test_xoshiro_matches_kernel_rng():
     state = seeding.states(7, 3, seeding.TRAIN)[2].copy()
     twin = naive.Xoshiro(state)
@@ -129,6 +132,7 @@ def _tied_actions(q, i, s, t, two):
     return intrinsics.tied_actions(q, i, s, t, two)
 
 
+@pytest.mark.fast
 @pytest.mark.parametrize("tables", [1, 2])
 def test_tied_actions_is_the_mask_of_a_plain_argmax(tables):
     """The vector argmax mask against a loop, on rows with ties (values drawn from a few
@@ -152,6 +156,7 @@ def _stack_copy_then_draw(state):
     return first, second, s[0], s[1], s[2], s[3]
 
 
+@pytest.mark.fast
 def test_stack_copy_draws_like_the_array_and_leaves_it_alone():
     state = seeding.states(3, 1, seeding.TRAIN)[0].copy()
     before = state.copy()
@@ -161,6 +166,7 @@ def test_stack_copy_draws_like_the_array_and_leaves_it_alone():
     assert np.array_equal(np.array(words, np.uint64), state)
 
 
+@pytest.mark.fast
 def test_ziggurat_layers_have_equal_areas():
     """Every strip of the normal ziggurat (density exp(-x^2/2)) has area v: the base
     (tail included) x_0 f(r), the top x_1 (1 - f(x_1)), the others x_i (f(x_{i-1}) - f(x_i))."""
@@ -354,7 +360,8 @@ def step_cases(scenario, switches):
     return world, rules, w, [random_situation(rnd, w, rules) for _ in range(SITUATIONS)]
 
 
-@pytest.mark.parametrize("scenario", list(SCENARIOS))
+@pytest.mark.parametrize("scenario", [  # make test-fast: every switch on the small board
+    pytest.param(s, marks=pytest.mark.fast) if s == "duo" else s for s in SCENARIOS])
 @pytest.mark.parametrize("switches", STEP_SWITCHES, ids=lambda s: "-".join(map(str, s)))
 def test_joint_step_matches_naive(scenario, switches):
     """Every situation of every step switch combination."""
@@ -378,6 +385,7 @@ def test_joint_step_matches_naive(scenario, switches):
     assert earlier_touches > 0 or not rules.sequential
 
 
+@pytest.mark.fast
 def test_sequential_earlier_mover_collision_is_kept():
     """Sequential order [0, 1]: robot 0 steps next to robot 1 (collision), then robot 1
     steps away. The collision happened, so both robots fail (method.md 4.2, 7)."""
@@ -444,7 +452,15 @@ def kernel_train(config):
     return out
 
 
-@pytest.mark.parametrize("case", list(TRAIN_CASES.values()), ids=list(TRAIN_CASES))
+# make test-fast trains these few (each well under a second): single, double and double_paper,
+# both move orders, both truncations, both discounts, goal obstacles on and off.
+QUICK_TRAIN_CASES = {"duo-double-sequential", "duo-single-bootstrap-cm",
+                     "duo-paper-seq-cm-nogoals"}
+
+
+@pytest.mark.parametrize("case", [
+    pytest.param(case, id=name, marks=[pytest.mark.fast] if name in QUICK_TRAIN_CASES else [])
+    for name, case in TRAIN_CASES.items()])
 def test_training_matches_naive(case):
     scenario, algorithm, overrides = case
     config = tiny_config(scenario, algorithm, overrides)
@@ -465,6 +481,7 @@ def test_training_matches_naive(case):
         assert np.array_equal(state, wstate)
 
 
+@pytest.mark.fast
 def test_train_driver_matches_naive():
     """minibots.training.train (chunked, parallel) gives the twin's tables from the TRAIN seeds."""
     from minibots.training import train

@@ -67,6 +67,7 @@ def _play_one_decision_at_a_time(cfg, q, slots_per_run=1):
     return world, rules, geo, slots, mover, stats, counters, rng
 
 
+@pytest.mark.fast
 def test_collision_inside_a_decision_is_caught():
     """Two robots driven at each other stop within one check interval of touching."""
     cfg = from_dict({"scenario": {"name": "pair", "goals": [[2, 2], [28, 2]],
@@ -138,6 +139,7 @@ def test_thread_count_does_not_change_results(monkeypatch):
     assert results[0][0]["step_limit_rate"] + results[0][0]["collision_rate"] > 0
 
 
+@pytest.mark.fast
 @pytest.mark.parametrize("key, value, message", [
     ("motion.model", "odee", "motion.model = 'odee': expected one of grid, surrogate, ode"),
     ("motion.check_s", 0.003, "motion.check_s = 0.003: expected to divide"),
@@ -259,6 +261,7 @@ def test_surrogate_turn_stops_in_the_hysteresis_band(fast_calibration):
     assert motion[0].mean() > 2.0                    # translating through the third decision
 
 
+@pytest.mark.fast
 def test_straight_to_goal_under_surrogate():
     """The shipped calibration: the same straight run as under ode."""
     cfg = line_config(heading="random")
@@ -328,6 +331,7 @@ def test_motion_training_is_thread_count_independent(monkeypatch, model):
     assert a.robot_steps == b.robot_steps > 0
 
 
+@pytest.mark.fast
 def test_fused_surrogate_play_equals_the_python_loop():
     """The surrogate's fused numba loop draws and decides exactly as lockstep.play's
     Python loop over its start / command / advance."""
@@ -356,6 +360,7 @@ def test_fused_surrogate_play_equals_the_python_loop():
     assert any(row["success_rate"] < 1 for row in out[0])
 
 
+@pytest.mark.fast
 def test_surrogate_training_resumes_bit_identically():
     """A checkpoint between waves resumes to the uninterrupted result, bit for bit."""
     import copy
@@ -447,6 +452,7 @@ def test_surrogate_check_skipping_changes_no_event(policy, scenario):
         assert sum(r[event] for r in out[0]) > 0
 
 
+@pytest.mark.fast
 def test_surrogate_draws_every_rate_set_a_decision_uses():
     """draw_rates predicts the situations each robot can be in during a decision: after
     every decision of random policies the rates hold no set it left undrawn (a set drawn

@@ -88,6 +88,7 @@ def test_zoom_rerun_is_the_same_trajectory():
                           result.rec[steps[on_sample] // 100, L.R_X, 0] * 1e6)
 
 
+@pytest.mark.fast
 def test_simulate_help_explains_every_option():
     import typer
 
@@ -126,6 +127,7 @@ BAD = [
 ]
 
 
+@pytest.mark.fast
 @pytest.mark.parametrize("extra, fragments", BAD, ids=[" ".join(b[0]) for b in BAD])
 def test_bad_input_is_one_line_and_writes_nothing(tmp_path, extra, fragments):
     out = tmp_path / "sim"
@@ -155,6 +157,7 @@ def test_existing_out_needs_overwrite(tmp_path):
         assert (out / "summary.json").exists() and (out / "trajectory.csv").exists()
 
 
+@pytest.mark.fast
 def test_missing_config_file(tmp_path):
     code, _, stderr = invoke("--config", tmp_path / "nope.yaml", "--out", tmp_path / "o")
     assert code == 2 and "nope.yaml" in stderr and not (tmp_path / "o").exists()

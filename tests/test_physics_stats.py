@@ -77,6 +77,7 @@ def test_noise_statistics_free_phase(hold):
     assert got["fwd"]["unloaded_share"] > 0.05
 
 
+@pytest.mark.fast
 @pytest.mark.parametrize("noise", [0.0, 0.05])
 def test_heading_demo_turns_then_translates(noise):
     """chi = 45 deg from psi = 0, six decisions, phase-locked (section 5.5)."""
