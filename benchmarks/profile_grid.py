@@ -124,7 +124,7 @@ def report(out: Path, top: int) -> None:
             f.write(f"{a:#x} {c:7.3f}  {op} {args}\n")
     # Straight-line runs: consecutive instructions executed equally often (basic blocks).
     blocks = []
-    for a, c, op, args in rows:
+    for a, c, _op, _args in rows:
         if c > 0 and blocks and abs(blocks[-1][1] - c) < 1e-9:
             blocks[-1][2] += 1
         elif c > 0:

@@ -177,8 +177,9 @@ def naive_joint_step(w, rules, x, y, parked, d2_old, g_old, actions, order):
             # max_j (1 - dist_ij / D) over counted robots j, 0 if none counts.
             closeness = 0.0
             if d2_new[i] != w["no_neighbour"]:
-                closeness = max(1.0 - math.sqrt((nx[i] - nx[j]) ** 2 + (ny[i] - ny[j]) ** 2) / w["D"]
-                                for j in range(n) if j != i and counts(rules, parked, i, j))
+                closeness = max(
+                    1.0 - math.sqrt((nx[i] - nx[j]) ** 2 + (ny[i] - ny[j]) ** 2) / w["D"]
+                    for j in range(n) if j != i and counts(rules, parked, i, j))
             g_used = g_new[i] if rules.gradient_new else g_old[i]
             b = 1.5 if g_used < 0 else 1.0
             r = -b * rules.k * closeness - rules.c

@@ -293,7 +293,8 @@ def test_unsatisfiable_start_rule_fails_fast(tmp_path, scenario, robots):
 
 
 def test_a_satisfiable_spacing_is_accepted():
-    assert load_config(None, ["scenario=f", "scenario.min_spacing_cm=12"]).scenario.min_spacing_cm == 12
+    cfg = load_config(None, ["scenario=f", "scenario.min_spacing_cm=12"])
+    assert cfg.scenario.min_spacing_cm == 12
 
 
 # ------------------------------------------------------------------ unreadable files

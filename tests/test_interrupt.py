@@ -96,7 +96,7 @@ def test_kill_at_random_moments_then_resume(tmp_path, reference):
     rng = random.Random(7)
     cmd = train_cmd(out, "--set", "train.checkpoint_every_s=0.2")
     stopped_midway = 0
-    for attempt in range(4):
+    for _ in range(4):
         proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)
         wait_for(out / "summary.json")

@@ -351,7 +351,7 @@ def test_fused_surrogate_play_equals_the_python_loop():
     for cls in (surrogate.SurrogateMover, Unfused):
         mover_of = lockstep.make_mover
         try:
-            lockstep.make_mover = lambda c, m, shape, seed: cls(c, shape, seed)
+            lockstep.make_mover = lambda c, m, shape, seed, cls=cls: cls(c, shape, seed)
             out.append(lockstep.evaluate_motion(q, cfg, "surrogate", 5,
                                                 seeding.states(1, 2, seeding.TEST), 3))
         finally:
