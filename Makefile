@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help install demo test test-fast test-all bench reproduce reproduce-check defaults clean
+.PHONY: help install demo test test-fast test-all lint bench reproduce reproduce-check defaults clean
 
 help:  ## Show this help
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*## "}; {printf "  make %-10s %s\n", $$1, $$2}'
@@ -32,6 +32,9 @@ test-fast: $(STAMP)  ## The edit-run loop: every unit test and the quick kernel 
 
 test-all: $(STAMP)  ## Run every test, the slow reproduction checks included
 	$(BIN)/pytest -q
+
+lint: $(STAMP)  ## Check the code with ruff (configured in pyproject.toml)
+	$(BIN)/ruff check .
 
 bench: $(STAMP)  ## Throughput: training (scenario f, 20 runs x 2,000,000 episodes; surrogate 5,000) and physics (1,000 robots)
 	$(BIN)/minibots bench --surrogate-episodes 5000 --physics-robots 1000
