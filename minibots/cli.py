@@ -123,12 +123,12 @@ def train(
     except KeyboardInterrupt:  # a second Ctrl-C: stop at once, keep the last checkpoint
         typer.echo(f"interrupted; {out} keeps its last checkpoint, if any "
                    f"(minibots train --resume {out})", err=True)
-        raise typer.Exit(130)
+        raise typer.Exit(130) from None
     if result.interrupted:
         typer.echo(f"interrupted after {result.episodes_done:,} of {cfg.train.episodes:,} "
                    f"episodes; checkpoint saved in {out}. Resume with:\n"
                    f"  minibots train --resume {out}", err=True)
-        raise typer.Exit(130)
+        raise typer.Exit(130) from None
     typer.echo(result_table(doc))
     typer.echo(f"wrote {out}")
 
@@ -205,7 +205,8 @@ def evaluate(
                                            "(default 1000 on grid, 100 on surrogate / ode)."),
     motion: str = typer.Option("grid", help="Motion model of the test: grid, surrogate or "
                                "ode (a policy trained on grid tested on the real dynamics; "
-                               "ode costs about 0.06 s of CPU per robot and decision at dt = 1e-5)."),
+                               "ode costs about 0.06 s of CPU per robot and decision at "
+                               "dt = 1e-5)."),
     set_: Optional[list[str]] = typer.Option(None, "--set", help="Override a robot.* or "
                                              "motion.* key of the runs' configs for the "
                                              "test, e.g. --set robot.solver.dt_s=5e-5. "
@@ -278,7 +279,7 @@ def evaluate(
         recorded = [ev.write_recording(r) for r in results if r.recording is not None]
     except KeyboardInterrupt:  # every file is written whole or not at all
         typer.echo("interrupted", err=True)
-        raise typer.Exit(130)
+        raise typer.Exit(130) from None
     typer.echo(text, nl=False)
     typer.echo("wrote " + ", ".join(str(p) for p, _ in outputs))
     for path in recorded:
@@ -332,7 +333,7 @@ def sweep(
     except KeyboardInterrupt:
         typer.echo(f"interrupted; finished runs are kept in {out}: rerun the same command "
                    f"to train the others", err=True)
-        raise typer.Exit(130)
+        raise typer.Exit(130) from None
     typer.echo(f"{report.runs_trained} runs trained; {len(report.done)} cells completed now, "
                f"{len(report.skipped)} were complete, {len(report.failed)} failed; wrote "
                f"{out / 'sweep.csv'}")
@@ -519,7 +520,7 @@ def simulate(
         write_sim(out, result, overwrite=overwrite, options=options)
     except KeyboardInterrupt:
         typer.echo("interrupted; nothing written", err=True)
-        raise typer.Exit(130)
+        raise typer.Exit(130) from None
     typer.echo(motion_table(result))
     rate = result.substeps / max(result.wall_seconds, 1e-9)
     typer.echo(f"{rate / 1e6:.1f} M robot-substeps/s; wrote {out}")
@@ -559,7 +560,7 @@ def calibrate(
         write_file(out, cal.dump(doc))
     except KeyboardInterrupt:
         typer.echo("interrupted; nothing written", err=True)
-        raise typer.Exit(130)
+        raise typer.Exit(130) from None
     for name, row in doc["situations"].items():
         typer.echo(f"{name:17s} " + "  ".join(
             f"{m} {row[m]['mean']:9.4f} ± {row[m]['std']:.4f}" for m in cal.MEASURES))

@@ -6,7 +6,7 @@ import os
 import platform
 import time
 from importlib import metadata
-from typing import Iterator
+from collections.abc import Iterator
 
 CORE = ("numpy", "numba", "llvmlite", "pandas", "matplotlib", "typer", "pyyaml")
 OPTIONAL = {"pettingzoo": "envs", "gymnasium": "envs", "dask": "dist", "distributed": "dist"}

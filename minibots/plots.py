@@ -125,7 +125,8 @@ def _curve(path: Path):
     need = {"run", "episode", "success_rate", "path_length_cm", "no_failure_rate",
             "path_steps"}
     if not need <= set(frame.columns):
-        raise MinibotsError(f"{file}: missing columns {', '.join(sorted(need - set(frame.columns)))}")
+        missing = ", ".join(sorted(need - set(frame.columns)))
+        raise MinibotsError(f"{file}: missing columns {missing}")
     if frame.empty:
         raise MinibotsError(f"{file} has no learning-curve points (trained with "
                             f"eval.curve_points = 0)")

@@ -20,7 +20,7 @@ loses the dead times the others imply (``dead_times``).
 from __future__ import annotations
 
 import math
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import yaml
@@ -74,7 +74,7 @@ def measure(config: Config, robots: int = 64, decisions: int = 4, seed: int = 0,
               "switch_cw")
     batch = RobotBatch(robot, robots * len(groups), seed)
     sel = {g: np.arange(k * robots, (k + 1) * robots) for k, g in enumerate(groups)}
-    w_t, w_r = c.omega_nom_rad_s, c.omega_rotate_rad_s
+    w_r = c.omega_rotate_rad_s
     batch.set_heading(0.0, sel["translate"])
     batch.set_pattern(np.array(PATTERNS["ccw"], float) * w_r, sel["turn_ccw"])
     batch.set_pattern(np.array(PATTERNS["cw"], float) * w_r, sel["turn_cw"])

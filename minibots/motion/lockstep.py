@@ -22,7 +22,7 @@ call per check interval); ``minibots.motion.surrogate`` has the ``surrogate`` on
 from __future__ import annotations
 
 import math
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

@@ -228,7 +228,7 @@ def pack(robot: Robot) -> np.ndarray:
     g = np.array([[1.0, 1.0, 1.0], legs[:, 1], legs[:, 0]])
     p[L.P_G00:L.P_G22 + 1] = np.linalg.inv(g).ravel()
     for k, base in enumerate((L.P_UA_EX, L.P_UB_EX, L.P_UC_EX)):
-        j, l = [i for i in range(3) if i != k]
+        j, l = [i for i in range(3) if i != k]   # noqa: E741 (legs j and l, as the spec)
         e = legs[l] - legs[j]
         e = e / math.hypot(*e)
         sj, sl = float(legs[j] @ e), float(legs[l] @ e)

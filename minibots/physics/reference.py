@@ -170,7 +170,7 @@ def step(s: dict, p: dict, command: np.ndarray, rng: np.ndarray) -> None:
     elif N.min() < 0.0:
         s["unloaded"] = 1.0
         k = int(np.argmin(N))          # first of equal minima, as in the kernel
-        j, l = [i for i in range(3) if i != k]
+        j, l = [i for i in range(3) if i != k]   # noqa: E741 (legs j and l, as the spec)
         ex, ey, sj, inv = (p[f"u{'abc'[k]}_{n}"] for n in ("ex", "ey", "sj", "inv"))
         nl = (ex * b[2] + ey * b[1] - sj * b[0]) * inv
         nj = b[0] - nl

@@ -8,7 +8,8 @@ import contextlib
 import signal
 import threading
 import time
-from typing import Callable, Iterator, Protocol
+from typing import Protocol
+from collections.abc import Callable, Iterator
 
 import numpy as np
 

@@ -74,7 +74,7 @@ def stats_to_rows(stats: np.ndarray, runs: list[int] | None = None) -> list[dict
     return rows
 
 
-def add_curve_points(result: "TrainResult", rows: list[dict], episode: int,
+def add_curve_points(result: TrainResult, rows: list[dict], episode: int,
                      epsilon: float) -> None:
     """Append one learning-curve point per run (the greedy test rows after ``episode``)."""
     for row in rows:
