@@ -78,23 +78,25 @@ def train(config: Config, progress: Callable[[Progress], None] | None = None,
     stop. Calls only set how often Python regains control: the tables are identical for
     any chunking, and after a resume, because each run's generator state persists.
     """
-    run_indices(config, runs)   # a subset of runs under a physical motion model is refused
+    if runs is not None:
+        run_indices(config, runs)   # a subset under a physical motion model is refused
     backend = backend_for(config, chunk_seconds)
     t = config.train
     result = resume if resume is not None else start_state(config, runs)
     result.interrupted = False
     stops = curve_episodes(t.episodes, config.eval.curve_points)
     done = result.episodes_done
-    backend.ready(result)
-    start = time.perf_counter() - result.train_seconds
-    saved = time.perf_counter()
+    start = saved = time.perf_counter()
 
     def tick(episodes: int, success_rate: float) -> None:
         if progress:
             progress(Progress(episodes, t.episodes, time.perf_counter() - start,
                               result.robot_steps, success_rate))
 
-    with stop_requests() as stop_requested:
+    with stop_requests() as stop_requested:   # a Ctrl-C while compiling is a stop request too
+        backend.ready(result)
+        start = time.perf_counter() - result.train_seconds
+        saved = time.perf_counter()
         while done < t.episodes:
             upto = min(backend.span(done), t.episodes,
                        next((s for s in stops if s > done), t.episodes))

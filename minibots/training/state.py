@@ -121,10 +121,10 @@ def start_state(config: Config, runs: list[int] | None = None) -> TrainResult:
     listed (each with the streams it has among all of the config's runs)."""
     world = build_world_for(config)
     t = config.train
-    indices = run_indices(config, runs)
+    count = t.runs if runs is None else len(run_indices(config, runs))
     tables = 1 if config.algorithm == "single" else 2
-    q = _allocate_tables((len(indices), world.cell.shape[0], world.n_states, tables,
-                          N_ACTIONS))
+    q = _allocate_tables((count, world.cell.shape[0], world.n_states, tables, N_ACTIONS))
+    indices = run_indices(config, runs)   # after the size check: train.runs may be absurd
     return TrainResult(config=config, runs=indices, q=q,
                        rng=seeding.states(t.seed, indices, seeding.TRAIN),
                        curve_rng=seeding.states(t.seed, indices, seeding.CURVE),
