@@ -54,7 +54,7 @@ def record_test(result: TrainResult):
     from .world import build_rules, build_world_for
 
     config = result.config
-    master = config.train.seed if config.eval.seed is None else config.eval.seed
+    master = seeding.final_test_seed(config)
     recording = record_runs(result.q, seeding.states(master, result.runs, seeding.TEST),
                             build_world_for(config), build_rules(config),
                             config.eval.episodes, RECORDED)
@@ -71,7 +71,7 @@ def documents(result: TrainResult) -> list[dict]:
     from .rundir import git_revision
 
     config = result.config
-    master = config.train.seed if config.eval.seed is None else config.eval.seed
+    master = seeding.final_test_seed(config)
     digest = config_sha256(config)
     docs = []
     for k, run in enumerate(result.runs):

@@ -189,9 +189,7 @@ def load_run(path: str | Path) -> LoadedRun:
 
 def master_test_seed(config: Config, seed: int | None = None) -> int:
     """Master seed of a run directory's test episodes (see the module docstring)."""
-    if seed is not None:
-        return seed
-    return config.train.seed if config.eval.seed is None else config.eval.seed
+    return seeding.final_test_seed(config) if seed is None else seed
 
 
 def motion_config(config: Config, overrides: list[str] | None) -> Config:

@@ -10,6 +10,11 @@ import numpy as np
 TRAIN, TEST, CURVE = 0, 1, 2
 
 
+def final_test_seed(config) -> int:
+    """The master seed of a config's final greedy test: eval.seed, else train.seed."""
+    return config.train.seed if config.eval.seed is None else config.eval.seed
+
+
 def run_seed(seed: int, run: int, purpose: int = TRAIN) -> int:
     """The 64-bit seed of one run's stream for one purpose."""
     seq = np.random.SeedSequence(seed, spawn_key=(purpose, run))

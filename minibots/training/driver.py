@@ -119,7 +119,7 @@ def train(config: Config, progress: Callable[[Progress], None] | None = None,
                 saved = time.perf_counter()
             if result.interrupted:
                 return result
-    test_seed = t.seed if config.eval.seed is None else config.eval.seed
+    test_seed = seeding.final_test_seed(config)
     result.test = backend.test(result, config.eval.episodes,
                                seeding.states(test_seed, result.runs, seeding.TEST), test_seed)
     return result
