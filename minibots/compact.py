@@ -100,6 +100,11 @@ def _clean(row: dict) -> dict:
     return {k: (None if isinstance(v, float) and v != v else v) for k, v in row.items()}
 
 
+def rates(row: dict) -> dict:
+    """A test row read back from JSON: null paths (no success) are NaN again."""
+    return {k: (float("nan") if v is None else v) for k, v in row.items()}
+
+
 def write(runs_dir: Path, doc: dict, recording, k: int, q: np.ndarray | None) -> None:
     """Write run ``doc['run']``'s files: row k of the recording (if any: grid runs), its
     tables q if given, and the JSON document last (its presence marks the run done)."""

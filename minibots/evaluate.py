@@ -263,7 +263,9 @@ def _stored_test(run: LoadedRun, episodes: int, master: int, motion: str) -> Eva
             f"own final test (--episodes {stored[0]}, --seed {stored[1]}, grid motion); "
             f"train a run's tables again with minibots train --config "
             f"{run.path / 'config.yaml'} --runs R --out DIR")
-    rows = [{k: (math.nan if v is None else v) for k, v in row.items() if k != "train_seed"}
+    from .compact import rates
+
+    rows = [rates({k: v for k, v in row.items() if k != "train_seed"})
             for row in run.summary["runs"]]
     return Evaluation(run=run, seed=master, episodes=episodes, rows=rows)
 

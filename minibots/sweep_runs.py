@@ -136,7 +136,7 @@ def assemble_cell(out: Path, cell: Cell, docs: dict[int, dict]) -> dict:
         curve_rng=np.zeros((0, 4), np.uint64),
         counters=np.array([[docs[r]["robot_steps"], 0, 0] for r in runs], np.int64),
         curve=[row for r in runs for row in docs[r]["curve"]],
-        test=[_rates(docs[r]["test"]) for r in runs],
+        test=[compact.rates(docs[r]["test"]) for r in runs],
         episodes_done=config.train.episodes,
         train_seconds=sum(docs[r]["train_seconds"] for r in runs))
     run_path = where / "run"
@@ -153,11 +153,6 @@ def assemble_cell(out: Path, cell: Cell, docs: dict[int, dict]) -> dict:
     if q is not None:
         compact.drop_tables(where / "runs", runs)
     return row
-
-
-def _rates(row: dict) -> dict:
-    """A compact test row with null paths (no success) back to NaN."""
-    return {k: (float("nan") if v is None else v) for k, v in row.items()}
 
 
 def write_table(out: Path, sweep: Sweep) -> list[dict]:
