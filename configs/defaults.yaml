@@ -87,10 +87,14 @@ robot:  # Vibration-motor mini-robot: body, legs, eccentrics (physics.md section
     pgs_tolerance: 1.0e-07  # PGS stops when max |dP| < tolerance * max_k mu_k N_k dt
     stick_test: true  # before PGS, try the exact all-legs-stick solution (the least change of the warm-start impulses that stops the body, kept if every impulse lies in its friction disk); the velocities are the same, it only saves sweeps
 motion:  # What an action does (physics.md section 8): a lattice move, or one decision period.
-  model: grid  # grid: one lattice point in the heading; ode: hold the heading for one decision while the robot: dynamics are integrated; surrogate: per-decision motion drawn from motion.calibration with the heading logic kept exactly
+  model: grid  # grid: one lattice point in the heading; ode: the robot: dynamics are integrated; surrogate: the robot's motion drawn from motion.calibration (statistics of ode)
+  action: cell  # surrogate / ode: what an action does. cell: the robot drives to the neighbouring lattice point under closed-loop control, one action = one grid move (physics.md 9); hold: it holds the heading a * 45 degrees for one decision period (section 8)
   decision_s: null  # decision period of surrogate / ode in s (null: robot.control.decision_s)
   check_s: 0.01  # interval of the failure, collision and goal checks inside a decision (s); an integer multiple of robot.solver.dt_s dividing the decision period
-  max_decisions: 2000  # decisions before a surrogate / ode episode is truncated (train.max_steps is the grid limit; a lattice cell takes 3-4 decisions, a 45 degree turn about 4)
+  max_decisions: 2000  # action hold: decisions before a surrogate / ode episode is truncated (a lattice cell takes 3-4 decisions, a 45 degree turn about 4; cell moves use train.max_steps)
+  steer_s: 0.1  # action cell: the controller aims the heading at the move's target every steer_s (s); an integer multiple of check_s
+  arrive_mm: 0.2  # action cell: a robot has arrived when its centre is this close to its target (mm); then it stops and waits for the others
+  move_timeout_s: 60.0  # action cell: a joint step ends after this long (s); the robots not arrived fail with cause stalled
   board_margin_cm: 0.1  # off board when a centre leaves [-margin, board_cm + margin]: robots start on the board's edge and their centre wobbles by microns while they turn in place
   initial_heading: random  # each robot's heading psi at the start of an episode: random (uniform) or degrees
   calibration: null  # surrogate: per-decision statistics written by `minibots calibrate` (null: the file shipped for the default robot, minibots/motion/calibration_default.yaml)

@@ -265,10 +265,7 @@ def evaluate(
         rows = [ev.table_row(r) for r in results]
         text = ev.report(rows, metrics)
         if physical:
-            text += "".join(f"{r['scenario']} on {motion}: time to goal "
-                            f"{r['time_to_goal_s_mean']:.1f} ± {r['time_to_goal_s_std']:.1f} s, "
-                            f"{r['decisions_mean']:.1f} ± {r['decisions_std']:.1f} decisions "
-                            f"(successful episodes)\n" for r in rows)
+            text += "".join(_motion_line(r) for r in rows)
         write_file(out, ev.csv_text(rows, ev.MOTION_TABLE_COLUMNS if physical
                                     else ev.TABLE_COLUMNS))
         if per_run is not None:
@@ -534,37 +531,67 @@ def calibrate(
     out: Path = typer.Option(..., "--out", "-o", help="Calibration YAML to write (for "
                              "motion.calibration)."),
     set_: Optional[list[str]] = typer.Option(None, "--set", help=SET_HELP),
-    robots: int = typer.Option(64, help="Noisy robots per situation."),
-    decisions: int = typer.Option(4, help="Steady decisions measured per robot (after one "
-                                  "from rest)."),
+    samples: int = typer.Option(32, help="motion.action cell: noisy moves per situation."),
+    robots: int = typer.Option(64, help="motion.action hold: noisy robots per situation."),
+    decisions: int = typer.Option(4, help="motion.action hold: steady decisions measured "
+                                  "per robot (after one from rest)."),
     seed: int = typer.Option(0, help="Seed of the speed-noise streams."),
     threads: int = typer.Option(0, help="Numba threads (0 = all cores)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
-    """Measure the ode model's per-decision motion (forward travel, lateral drift, rotation;
-    mean and std) in every heading-logic situation, for motion.model: surrogate."""
+    """Measure the ode model for motion.model: surrogate, as the config's motion.action
+    uses it: cell (the default) the duration, path and side passes of cell moves in every
+    (start heading, length) situation; hold the per-decision motion (forward travel,
+    lateral drift, rotation; mean and std) of every heading-logic situation."""
     from .atomic import write_file
     from .config import load_config
     from .evaluate import check_output
     from .motion import calibrate as cal
+    from .motion import calibrate_moves
+    from .motion import move_calibration as mc
 
     try:
         cfg = load_config(config, set_ or [])
         check_output(out, "--out", overwrite=True)
         if seed < 0:
             raise MinibotsError(f"--seed = {seed}: expected an integer >= 0")
-        cal.check_budget(robots, decisions)
+        cells = cfg.motion.action == "cell"
+        if cells:
+            mc.check_budget(samples)
+        else:
+            cal.check_budget(robots, decisions)
         _set_threads(threads)
-        with _Bar("decisions", quiet) as bar:
-            doc = cal.calibrate(cfg, robots, decisions, seed, progress=bar)
-        write_file(out, cal.dump(doc))
+        with _Bar("checks" if cells else "decisions", quiet) as bar:
+            doc = (calibrate_moves.calibrate(cfg, samples, seed, progress=bar) if cells
+                   else cal.calibrate(cfg, robots, decisions, seed, progress=bar))
+        write_file(out, mc.dump(doc) if cells else cal.dump(doc))
     except KeyboardInterrupt:
         typer.echo("interrupted; nothing written", err=True)
         raise typer.Exit(130) from None
-    for name, row in doc["situations"].items():
-        typer.echo(f"{name:17s} " + "  ".join(
-            f"{m} {row[m]['mean']:9.4f} ± {row[m]['std']:.4f}" for m in cal.MEASURES))
+    if cells:
+        typer.echo("\n".join(mc.summary(doc)))
+    else:
+        for name, row in doc["situations"].items():
+            typer.echo(f"{name:17s} " + "  ".join(
+                f"{m} {row[m]['mean']:9.4f} ± {row[m]['std']:.4f}" for m in cal.MEASURES))
     typer.echo(f"wrote {out}")
+
+
+def _motion_line(row: dict) -> str:
+    """What a physical motion model adds to evaluate's report, for one run directory."""
+    from .evaluate import MOVE_RATES
+
+    cells = row["motion_action"] == "cell"
+    line = (f"{row['scenario']} on {row['motion']} ({'cell moves' if cells else 'held headings'}"
+            f"): time to goal {row['time_to_goal_s_mean']:.1f} ± "
+            f"{row['time_to_goal_s_std']:.1f} s, {row['decisions_mean']:.1f} ± "
+            f"{row['decisions_std']:.1f} {'joint steps' if cells else 'decisions'} "
+            f"(successful episodes)")
+    if cells:
+        line += ("; failed in the move: " + ", ".join(
+            f"{key.removesuffix('_rate').replace('_', ' ')} {row[key + '_mean']:.1f} %"
+            for key in MOVE_RATES))
+    return line + "\n"
 
 
 def _rate(bar):

@@ -135,9 +135,14 @@ class Motion:
     """What an action does (physics.md section 8): a lattice move, or one decision period."""
 
     model: Literal["grid", "surrogate", "ode"] = _doc(
-        "grid: one lattice point in the heading; ode: hold the heading for one decision "
-        "while the robot: dynamics are integrated; surrogate: per-decision motion drawn "
-        "from motion.calibration with the heading logic kept exactly", default="grid")
+        "grid: one lattice point in the heading; ode: the robot: dynamics are integrated; "
+        "surrogate: the robot's motion drawn from motion.calibration (statistics of ode)",
+        default="grid")
+    action: Literal["cell", "hold"] = _doc(
+        "surrogate / ode: what an action does. cell: the robot drives to the neighbouring "
+        "lattice point under closed-loop control, one action = one grid move (physics.md "
+        "9); hold: it holds the heading a * 45 degrees for one decision period (section 8)",
+        default="cell")
     decision_s: float | None = _doc(
         "decision period of surrogate / ode in s (null: robot.control.decision_s)",
         "positive", default=None)
@@ -146,9 +151,18 @@ class Motion:
         "integer multiple of robot.solver.dt_s dividing the decision period", "positive",
         default=0.01)
     max_decisions: int = _doc(
-        "decisions before a surrogate / ode episode is truncated (train.max_steps is the "
-        "grid limit; a lattice cell takes 3-4 decisions, a 45 degree turn about 4)",
+        "action hold: decisions before a surrogate / ode episode is truncated (a lattice "
+        "cell takes 3-4 decisions, a 45 degree turn about 4; cell moves use train.max_steps)",
         "positive", default=2000)
+    steer_s: float = _doc(
+        "action cell: the controller aims the heading at the move's target every steer_s "
+        "(s); an integer multiple of check_s", "positive", default=0.1)
+    arrive_mm: float = _doc(
+        "action cell: a robot has arrived when its centre is this close to its target (mm); "
+        "then it stops and waits for the others", "positive", default=0.2)
+    move_timeout_s: float = _doc(
+        "action cell: a joint step ends after this long (s); the robots not arrived fail "
+        "with cause stalled", "positive", default=60.0)
     board_margin_cm: float = _doc(
         "off board when a centre leaves [-margin, board_cm + margin]: robots start on the "
         "board's edge and their centre wobbles by microns while they turn in place",
@@ -208,6 +222,18 @@ def check_motion(config: Config) -> None:
     if k < 1 or abs(k * m.check_s - decision) > 1e-9 * decision:
         raise ConfigError(f"motion.check_s = {m.check_s!r}: expected to divide the decision "
                           f"period {decision!r} s into whole intervals")
+    if m.action != "cell":
+        return
+    for key in ("steer_s", "move_timeout_s"):
+        value = getattr(m, key)
+        k = round(value / m.check_s)
+        if k < 1 or abs(k * m.check_s - value) > 1e-9 * value:
+            raise ConfigError(f"motion.{key} = {value!r}: expected an integer multiple "
+                              f"(>= 1) of motion.check_s = {m.check_s!r}")
+    if m.model != "grid" and config.env.move_order == "sequential":
+        raise ConfigError("env.move_order = 'sequential': cell moves (motion.action: cell) "
+                          "move every robot at once; expected simultaneous, or "
+                          "motion.action: hold")
 
 
 # ---------------------------------------------------------------------------- loading

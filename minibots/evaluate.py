@@ -37,6 +37,7 @@ from . import seeding
 from .atomic import check_writable, write_file
 from .config import Config, decision_seconds, load_config
 from .errors import MinibotsError
+from .rules import MOVE_CAUSES
 from .rules import REPORTED_CAUSES as CAUSES
 
 REQUIRED_FILES = ("config.yaml", "tables.npz", "summary.json")
@@ -59,9 +60,12 @@ TABLE_COLUMNS = ("scenario", "algorithm", "runs", "test_episodes", "test_seed",
                  *(f"{stem}_{s}" for stem, _ in MEASURES.values() for s in ("mean", "std")),
                  "runs_with_success", "k", "c", "train_episodes")
 # Physical motion models (--motion surrogate / ode): over successful episodes, the mean
-# over robots of the time to reach the goal (s), and the decisions the episode took.
-MOTION_MEASURES = ("time_to_goal_s", "decisions")
-MOTION_TABLE_COLUMNS = TABLE_COLUMNS + ("motion",) + tuple(
+# over robots of the time to reach the goal (s), and the decisions the episode took (joint
+# steps under cell moves); over all episodes, the rates of the failures only cell moves
+# have (percent).
+MOVE_RATES = tuple(f"{name}_rate" for name, _ in MOVE_CAUSES)
+MOTION_MEASURES = ("time_to_goal_s", "decisions") + MOVE_RATES
+MOTION_TABLE_COLUMNS = TABLE_COLUMNS + ("motion", "motion_action") + tuple(
     f"{key}_{s}" for key in MOTION_MEASURES for s in ("mean", "std"))
 # test_seed is the master seed (--seed) of every run's test, run_test_seed the seed of the
 # run's own test stream (summary.json's train_seed is that of its training stream).
@@ -72,7 +76,8 @@ PER_RUN_COLUMNS = ("scenario", "algorithm", "run", "test_seed", "run_test_seed",
 # test's resolution, above float noise); config values (k, c, ...) are written as given.
 CSV_DECIMALS = {**{f"{stem}{s}": 6 if stem.endswith("_rate") else 4
                    for stem, _ in MEASURES.values() for s in ("", "_mean", "_std")},
-                **{f"{key}_{s}": 4 for key in MOTION_MEASURES for s in ("mean", "std")}}
+                **{f"{key}_{s}": 6 if key in MOVE_RATES else 4
+                   for key in MOTION_MEASURES for s in ("mean", "std")}}
 METRICS = {  # --metrics: which reading of success and path the Table 2 view shows
     "strict": (("success_rate", "success (%)"), ("path_length", "path (cm)")),
     "paper": (("no_failure_rate", "no failure (%)"), ("path_steps", "path (moves)")),
@@ -302,12 +307,14 @@ def _settings(config: Config) -> dict:
 
 
 def _motion_aggregate(ev: Evaluation) -> dict:
-    """motion and the mean / std over runs of time to goal and decisions (physical models)."""
+    """motion, its action and the mean / std over runs of the MOTION_MEASURES (physical
+    models)."""
     if ev.motion == "grid":
         return {}
-    out = {"motion": ev.motion}
+    out = {"motion": ev.motion, "motion_action": ev.run.config.motion.action}
     for key in MOTION_MEASURES:
-        values = _finite(row[key] for row in ev.rows)
+        scale = 100.0 if key in MOVE_RATES else 1.0
+        values = _finite(row[key] * scale for row in ev.rows)
         out[f"{key}_mean"] = float(np.mean(values)) if values else math.nan
         out[f"{key}_std"] = float(np.std(values)) if values else math.nan
     return out

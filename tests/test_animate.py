@@ -257,7 +257,7 @@ def surrogate_run(tmp_path_factory):
     assert done.exit_code == 0, done.output
     done = invoke_cli("evaluate", "--run", run, "--motion", "surrogate", "--record", 2,
                       "--episodes", 2, "--out", base / "table.csv", "-q",
-                      *sets(["motion.max_decisions=15"]))
+                      *sets(["motion.action=hold", "motion.max_decisions=15"]))
     assert done.exit_code == 0, done.output
     return run
 

@@ -27,7 +27,7 @@ from test_envs import rollout  # noqa: E402  (the grid env tests' seeded rollout
 pytestmark = [pytest.mark.kernel, pytest.mark.fast]
 
 FAST = {"solver": {"dt_s": 5.0e-5}}   # physics.md 5.6: fine for rule tests, 5x cheaper
-SURROGATE_A = {"scenario": "a", "motion": {"model": "surrogate"}}
+SURROGATE_A = {"scenario": "a", "motion": {"action": "hold", "model": "surrogate"}}
 
 
 def test_parallel_api_under_surrogate():
@@ -50,7 +50,8 @@ def test_aec_api_continuous_positions_in_their_space():
 
 def test_parallel_api_under_ode():
     env = MiniBotsParallelEnv(config={"scenario": "single", "robot": FAST,
-                                      "motion": {"model": "ode", "max_decisions": 4}})
+                                      "motion": {"action": "hold",
+                                                 "model": "ode", "max_decisions": 4}})
     parallel_api_test(env, num_cycles=8)
     # motion.max_decisions is the step limit: -L and terminated (train.truncation fail)
     env.reset(seed=0, options={"starts": [[15, 1]]})
@@ -62,14 +63,16 @@ def test_parallel_api_under_ode():
 
 
 def test_gymnasium_env_checker_under_surrogate():
-    env = MiniBotGymEnv(config={"scenario": "single", "motion": {"model": "surrogate"}})
+    env = MiniBotGymEnv(config={"scenario": "single", "motion": {"action": "hold",
+                                                                 "model": "surrogate"}})
     check_env(env, skip_render_check=True)
     obs, info = env.reset(seed=4)
     assert env.observation_space.contains(obs)
     assert info["state"] == obs[0] * 31 + obs[1]
     assert (info["x_cm"], info["y_cm"]) == tuple(float(v) for v in obs)   # a lattice start
     env = MiniBotGymEnv(config={"scenario": "single", "train": {"truncation": "bootstrap"},
-                                "motion": {"model": "surrogate", "max_decisions": 3}})
+                                "motion": {"action": "hold",
+                                           "model": "surrogate", "max_decisions": 3}})
     env.reset(seed=0, options={"start": [15, 1]})
     out = [env.step(2) for _ in range(3)]
     assert [o[1:4] for o in out] == [(-0.5, False, False)] * 2 + [(-0.5, False, True)]
@@ -95,7 +98,8 @@ def test_env_episode_is_the_lockstep_kernels_episode(seed, starts, actions):
     """Fixed headings through the env equal lockstep.play (the evaluation loop, unfused,
     with a Recorder) on tables choosing the same headings, from the same draws: every
     decision's centres and rewards, the failures and arrivals."""
-    cfg = from_dict({**SURROGATE_A, "motion": {"model": "surrogate", "max_decisions": 300}})
+    cfg = from_dict({**SURROGATE_A, "motion": {"action": "hold",
+                                               "model": "surrogate", "max_decisions": 300}})
     env = MiniBotsParallelEnv(config=cfg)
     env.reset(seed=seed, options={"starts": starts})
     trace_x, trace_y, trace_r = [env.game.positions()[:, 0]], [env.game.positions()[:, 1]], []
@@ -146,7 +150,8 @@ def test_a_single_robot_driven_at_its_goal_reaches_it(model):
     """From (15, 0) facing +y, heading +y every decision: -c per decision, then L when the
     nearest lattice point is the goal (15, 11), i.e. 10.5 cm up; drawn at its centre."""
     env = MiniBotGymEnv(config={"scenario": "single", "robot": FAST,
-                                "motion": {"model": model, "initial_heading": 90}},
+                                "motion": {"action": "hold",
+                                           "model": model, "initial_heading": 90}},
                         render_mode="rgb_array")
     obs, info = env.reset(seed=0, options={"start": [15, 0]})
     assert obs.tolist() == [15, 0] and info["psi_rad"] == pytest.approx(math.pi / 2)
@@ -178,7 +183,7 @@ def test_two_robots_driven_at_each_other_collide_inside_a_decision():
     env = MiniBotsParallelEnv(config={
         "scenario": {"name": "pair", "goals": [[2, 2], [28, 2]],
                      "starts": [{"x": 9, "y": 25}, {"x": 15, "y": 25}]},
-        "motion": {"model": "surrogate", "initial_heading": 0}})
+        "motion": {"action": "hold", "model": "surrogate", "initial_heading": 0}})
     env.reset(seed=0)
     gaps = [math.dist(*env.game.positions())]
     while env.agents:
@@ -194,7 +199,8 @@ def test_two_robots_driven_at_each_other_collide_inside_a_decision():
 
 
 def test_seeded_rollouts_are_identical():
-    config = {**SURROGATE_A, "motion": {"model": "surrogate", "max_decisions": 80},
+    config = {**SURROGATE_A, "motion": {"action": "hold",
+                                        "model": "surrogate", "max_decisions": 80},
               "train": {"truncation": "bootstrap"}}
     one = rollout(MiniBotsParallelEnv(config=config), seed=11, episodes=3)
     two = rollout(MiniBotsParallelEnv(config=config), seed=11, episodes=3)

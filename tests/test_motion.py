@@ -27,7 +27,8 @@ def line_config(start=(15, 1), heading=90, goal=(15, 11), **motion):
     return from_dict({"scenario": {"name": "line", "goals": [list(goal)],
                                    "starts": [{"x": start[0], "y": start[1]}]},
                       "robot": FAST, "train": {"parallel_episodes": 2},
-                      "motion": {"model": "ode", "initial_heading": heading, **motion}})
+                      "motion": {"action": "hold",
+                                 "model": "ode", "initial_heading": heading, **motion}})
 
 
 def constant_policy(world, actions):
@@ -72,7 +73,8 @@ def test_collision_inside_a_decision_is_caught():
     """Two robots driven at each other stop within one check interval of touching."""
     cfg = from_dict({"scenario": {"name": "pair", "goals": [[2, 2], [28, 2]],
                                   "starts": [{"x": 9, "y": 25}, {"x": 15, "y": 25}]},
-                     "robot": FAST, "motion": {"model": "ode", "initial_heading": 0}})
+                     "robot": FAST, "motion": {"action": "hold",
+                                               "model": "ode", "initial_heading": 0}})
     world = build_world_for(cfg)
     q = constant_policy(world, [0, 4])   # robot 0 heads +x (at robot 1), robot 1 turns to -x
     world, rules, geo, slots, mover, stats, counters, rng = _play_one_decision_at_a_time(cfg, q)
@@ -129,7 +131,7 @@ def _on_one_and_all_threads(monkeypatch, run):
 def test_thread_count_does_not_change_results(monkeypatch):
     """Same seeds, same results with 1 or 2 threads, serial or parallel physics kernel."""
     cfg = from_dict({"scenario": "a", "robot": FAST, "train": {"parallel_episodes": 3},
-                     "motion": {"model": "ode", "max_decisions": 6}})
+                     "motion": {"action": "hold", "model": "ode", "max_decisions": 6}})
     world = build_world_for(cfg)
     q = np.random.default_rng(1).normal(size=(2, 4, world.n_states, 2, 8))
     results = _on_one_and_all_threads(monkeypatch, lambda: lockstep.evaluate_motion(
@@ -162,17 +164,18 @@ def test_cli_evaluate_under_ode(tmp_path):
     assert done.exit_code == 0, done.output
     out = tmp_path / "ode.csv"
     done = invoke_cli("evaluate", "--run", run, "--out", out, "--motion", "ode", "--episodes",
-                      "2", "-q", *sets(["robot.solver.dt_s=5e-5", "motion.max_decisions=3"]))
+                      "2", "-q", *sets(["robot.solver.dt_s=5e-5",
+                                        "motion.action=hold", "motion.max_decisions=3"]))
     assert done.exit_code == 0, done.output
     import csv
 
     rows = list(csv.DictReader(out.open()))
     assert len(rows) == 1 and rows[0]["motion"] == "ode" and rows[0]["test_episodes"] == "2"
     assert {"time_to_goal_s_mean", "decisions_mean"} <= set(rows[0])
-    assert "on ode: time to goal" in done.stdout
+    assert "on ode (held headings): time to goal" in done.stdout
     done = invoke_cli("evaluate", "--run", run, "--out", out, "--motion", "surrogate",
                       "--episodes", "3", "--record", "2", "-q", "--overwrite",
-                      *sets(["motion.max_decisions=30"]))
+                      *sets(["motion.action=hold", "motion.max_decisions=30"]))
     assert done.exit_code == 0, done.output
     with np.load(run / "test_episodes_surrogate.npz") as rec:
         assert rec["xs"].shape[:2] == (2, 2) and str(rec["motion"]) == "surrogate"
@@ -282,7 +285,8 @@ def test_cli_calibrate_and_surrogate_checks(tmp_path):
 
     out = tmp_path / "cal.yaml"
     done = invoke_cli("calibrate", "--config", CONFIGS / "physics.yaml", "--out", out, "-q",
-                      "--robots", "2", "--decisions", "1", *sets(["robot.solver.dt_s=5e-5"]))
+                      "--robots", "2", "--decisions", "1",
+                      *sets(["robot.solver.dt_s=5e-5", "motion.action=hold"]))
     assert done.exit_code == 0, done.output
     from minibots.motion import calibrate as cal
 
@@ -290,13 +294,13 @@ def test_cli_calibrate_and_surrogate_checks(tmp_path):
     assert doc["situations"]["translate"]["samples"] == 2
     assert 2.5 < doc["situations"]["translate"]["forward_mm"]["mean"] < 3.5
     done = invoke_cli("calibrate", "--config", CONFIGS / "physics.yaml", "--out", out, "-q",
-                      "--robots", "1")
+                      "--robots", "1", *sets(["motion.action=hold"]))
     assert done.exit_code == 2 and done.stderr == ("error: --robots = 1: expected at least "
                                                    "2 per situation\n")
     # a robot the shipped calibration does not describe
     from minibots.motion.surrogate import SurrogateMover
 
-    cfg = from_dict({"robot": {"mu_a": 0.3}, "motion": {"model": "surrogate"}})
+    cfg = from_dict({"robot": {"mu_a": 0.3}, "motion": {"action": "hold", "model": "surrogate"}})
     with pytest.raises(Exception, match=r"calibrated for robot\.mu_a = 0\.4, the config "
                                         r"has 0\.3: write a calibration"):
         SurrogateMover(cfg, (1, 1, 1), 0)
@@ -313,7 +317,7 @@ def _tiny_motion_config(model, **train):
                       "train": {"episodes": 6, "runs": 2, "parallel_episodes": 3,
                                 "epsilon": {"every": 2}, **train},
                       "eval": {"episodes": 2, "curve_points": 1, "curve_episodes": 2},
-                      "motion": {"model": model, "max_decisions": 5}})
+                      "motion": {"action": "hold", "model": model, "max_decisions": 5}})
 
 
 @pytest.mark.parametrize("model", ["ode", "surrogate"])
@@ -338,7 +342,7 @@ def test_fused_surrogate_play_equals_the_python_loop():
     from minibots.motion import surrogate
 
     cfg = from_dict({"scenario": "a", "train": {"parallel_episodes": 3},
-                     "motion": {"model": "surrogate", "max_decisions": 40}})
+                     "motion": {"action": "hold", "model": "surrogate", "max_decisions": 40}})
     world = build_world_for(cfg)
     q = np.random.default_rng(2).normal(size=(2, 4, world.n_states, 2, 8))
 
@@ -369,7 +373,7 @@ def test_surrogate_training_resumes_bit_identically():
 
     cfg = _tiny_motion_config("surrogate", episodes=300, checkpoint_every_s=1e-9)
     cfg = from_dict({**__import__("minibots.config", fromlist=["to_dict"]).to_dict(cfg),
-                     "motion": {"model": "surrogate", "max_decisions": 60}})
+                     "motion": {"action": "hold", "model": "surrogate", "max_decisions": 60}})
     saved = []
     whole = train(cfg, checkpoint=lambda r: saved.append(copy.deepcopy(r)))
     assert len(saved) >= 2 and 0 < saved[0].episodes_done < 300
@@ -403,7 +407,7 @@ def test_surrogate_check_skipping_changes_no_event(policy, scenario):
     from minibots.motion import surrogate
 
     cfg = from_dict({"scenario": scenario,
-                     "motion": {"model": "surrogate", "max_decisions": 150}})
+                     "motion": {"action": "hold", "model": "surrogate", "max_decisions": 150}})
     world = build_world_for(cfg)
     if policy == "up-right":   # robots meet, leave the board, park
         q = np.random.default_rng(4).normal(size=(2, 4, world.n_states, 2, 8))
@@ -460,7 +464,8 @@ def test_surrogate_draws_every_rate_set_a_decision_uses():
     sets (translation while a long turn lasts, the turns while driving straight)."""
     from minibots.motion import surrogate
 
-    cfg = from_dict({"scenario": "f", "motion": {"model": "surrogate", "max_decisions": 80}})
+    cfg = from_dict({"scenario": "f", "motion": {"action": "hold",
+                                                 "model": "surrogate", "max_decisions": 80}})
     world = build_world_for(cfg)
     q = np.random.default_rng(3).normal(size=(2, world.cell.shape[0], world.n_states, 2, 8))
     seen = {"decisions": 0, "skipped": np.zeros(3, np.int64)}

@@ -6,8 +6,11 @@ own lockstep kernels with one run and one slot: ``begin_decisions`` starts the e
 and takes the agents' actions (``Slots.given_actions``), the mover of
 ``lockstep.make_mover`` plays the decision with its checks inside (``lockstep.
 play_decision``), and ``end_decisions`` (learn = False) scores it into ``Slots.reward``.
-An action holds the heading a * 45 degrees for one decision period; a step is one
-decision, and the step limit is motion.max_decisions (``lockstep.motion_rules``).
+With motion.action cell (the default) an action is a cell move to the neighbouring lattice
+point (physics.md 9): a step is a joint step, scored by the grid's rules on the lattice
+points (``lockstep.end_step``), and the step limit is train.max_steps. With hold it holds
+the heading a * 45 degrees for one decision period, and the step limit is
+motion.max_decisions (``lockstep.motion_rules``).
 """
 
 from __future__ import annotations
@@ -21,8 +24,9 @@ from ..config import Config
 from ..errors import ConfigError
 from ..kernels.grid import N_ACTIONS
 from ..motion import lockstep
-from ..motion.kernels import (MOTION_STAT_COLUMNS, begin_decisions, continuous_state,
-                              d2_index, end_decisions, make_slots, nearest_point)
+from ..kernels.grid import encode_state
+from ..motion.kernels import (MOTION_STAT_COLUMNS, begin_decisions, d2_index, make_slots,
+                              nearest_point)
 from ..world import build_rules, build_world_for
 from .game import StepResult, check_actions, check_starts, step_result
 
@@ -85,8 +89,8 @@ class MotionGame:
                         m.moving, self.counters)      # last_episode 0: the live one only
         m.command(s.chi)
         lockstep.play_decision(m, self.world, self.rules, self.geo, s, self.checks)
-        end_decisions(self.q, self.world, self.rules, self.geo, self.rng, s, False,
-                      self.counters, self.stats)
+        lockstep.end_step(self.q, self.world, self.rules, self.geo, self.rng, s, False,
+                          self.counters, self.stats)
         self.steps += 1
         result = step_result(self.rules, self.steps, moving, s.reward[0, 0].copy(),
                              s.arrived[0, 0], bool(s.fail[0, 0].any()), s.fail[0, 0])
@@ -97,26 +101,35 @@ class MotionGame:
         return result
 
     def _point(self, i: int) -> tuple[int, int]:
-        """The nearest lattice point of robot i's centre (clamped to the board)."""
+        """Robot i's lattice point: the one it stands on (cell moves), else the nearest to
+        its centre (clamped to the board)."""
         s = self.slots
+        if self.geo.cell_moves:
+            return int(s.xi[0, 0, i]), int(s.yi[0, 0, i])
         return (int(nearest_point(s.x[0, 0, i], self.size)),
                 int(nearest_point(s.y[0, 0, i], self.size)))
 
+    def _d2(self, i: int) -> int:
+        """The squared nearest-robot distance of robot i's state: between lattice points
+        (cell moves), else between centres (as its distance class sees it)."""
+        s = self.slots
+        if self.geo.cell_moves:
+            return int(s.d2_grid[0, 0, i])
+        return int(d2_index(self.world, s.d2[0, 0, i]))
+
     def observation(self, i: int) -> np.ndarray:
-        """Robot i's tabular state: the nearest lattice point, and with other robots the
-        distance class of its continuous nearest distance and its gradient sign + 1."""
+        """Robot i's tabular state: its lattice point (_point), and with other robots the
+        distance class of its nearest distance (_d2) and its gradient sign + 1."""
         x, y = self._point(i)
         if self.robots == 1:
             return np.array([x, y], np.int64)
-        s = self.slots
-        dist = self.world.dist_class[d2_index(self.world, s.d2[0, 0, i])]
-        return np.array([x, y, dist, s.g[0, 0, i] + 1], np.int64)
+        dist = self.world.dist_class[self._d2(i)]
+        return np.array([x, y, dist, self.slots.g[0, 0, i] + 1], np.int64)
 
     def state(self, i: int) -> int:
         """Flat index of robot i's observation (its row in a Q table)."""
-        s = self.slots
-        return int(continuous_state(self.world, s.x[0, 0, i], s.y[0, 0, i], s.d2[0, 0, i],
-                                    s.g[0, 0, i]))
+        x, y = self._point(i)
+        return int(encode_state(self.world, x, y, self._d2(i), self.slots.g[0, 0, i]))
 
     def positions(self) -> np.ndarray:
         """(robots, 2) continuous centres in cm."""
@@ -134,7 +147,8 @@ class MotionGame:
         return {"state": self.state(i), "position": self._point(i),
                 "x_cm": float(s.x[0, 0, i]), "y_cm": float(s.y[0, 0, i]),
                 "psi_rad": float(self.mover.psi[i]) % (2.0 * math.pi),
-                "time_s": self.steps * self.geo.decision_s}
+                "time_s": (float(s.clock_s[0, 0]) if self.geo.cell_moves
+                           else self.steps * self.geo.decision_s)}
 
     @property
     def observation_shape(self) -> list[int]:

@@ -21,9 +21,10 @@ _HERE = Path(__file__).resolve().parent
 
 # The numba sources outside this package (tests/test_cache_key.py checks the list): the
 # rules' constants the kernels fold in, the recorder's and the motion models' kernels
-# (cached in this folder) and the physics kernels with what they fold in (cached apart,
-# physics.jit).
+# with the move calibration's layout they fold in (cached in this folder) and the physics
+# kernels with what they fold in (cached apart, physics.jit).
 _OTHER_SOURCES = ("rules.py", "trajectories.py", "motion/kernels.py", "motion/surrogate.py",
+                  "motion/cells.py", "motion/move_surrogate.py", "motion/move_calibration.py",
                   "physics/jit.py", "physics/layout.py", "physics/dynamics.py")
 
 

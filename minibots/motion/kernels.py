@@ -36,20 +36,26 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ..kernels.grid import (COLLISION, IN_ZONE, OFF_BOARD, ON_OTHER_GOAL, OTHER_GOAL, OWN_GOAL,
-                            STEP_LIMIT, ZONE, _counts, draw_starts, encode_state, epsilon_at)
+from ..kernels.grid import (ACTION_DX, ACTION_DY, COLLISION, IN_ZONE, OFF_BOARD, ON_OTHER_GOAL,
+                            OTHER_GOAL, OWN_GOAL, STEP_LIMIT, ZONE, _counts, draw_starts,
+                            encode_state, epsilon_at)
+from ..rules import MOVE_CAUSES
 from ..kernels.learning import STAT_COLUMNS, choose_action, tally, update
 from ..kernels.options import INLINE_JIT, JIT
 from ..kernels.rng import uniform
 
-# Per-run statistics: learning.STAT_COLUMNS, then these sums over successful episodes.
-MOTION_STAT_COLUMNS = STAT_COLUMNS + ("time_s_sum", "decisions_sum")
+# Per-run statistics: learning.STAT_COLUMNS, these sums over successful episodes, then the
+# episodes with each failure only cell moves have (rules.MOVE_CAUSES).
+MOTION_STAT_COLUMNS = STAT_COLUMNS + ("time_s_sum", "decisions_sum") + tuple(
+    name for name, _ in MOVE_CAUSES)
 _TIME_S, _DECISIONS = len(STAT_COLUMNS), len(STAT_COLUMNS) + 1
+_MOVE_CAUSE0 = len(STAT_COLUMNS) + 2
+_MOVE_BITS = np.array([bit for _, bit in MOVE_CAUSES], np.int64)
 HEADING_RAD = math.pi / 4.0   # action a commands the world heading a * 45 degrees
 
 
 class Geometry(NamedTuple):
-    """Scalars of the continuous rules and of the decision timing."""
+    """Scalars of the continuous rules, of the decision timing and of cell moves."""
 
     board_lo: float        # off board when a centre leaves [board_lo, board_hi] (cm)
     board_hi: float
@@ -58,6 +64,10 @@ class Geometry(NamedTuple):
     check_s: float         # interval of the checks inside a decision (s)
     random_heading: bool   # initial headings uniform, else heading_rad
     heading_rad: float
+    cell_moves: bool       # motion.action cell: an action is a move to a lattice point
+    arrive_cm: float       # cell moves: arrived when the centre is this close to the target
+    steer_checks: int      # cell moves: check intervals between two aims at the target
+    timeout_checks: int    # cell moves: check intervals before a joint step times out
 
 
 class Slots(NamedTuple):
@@ -69,8 +79,8 @@ class Slots(NamedTuple):
     episode: np.ndarray    # int64: the run's episode index played here (its epsilon)
     t: np.ndarray          # int64: decisions taken in this episode
     flags: np.ndarray      # int64: failure flags of the episode so far
-    xi: np.ndarray         # int64 per robot: start lattice point (draw_starts scratch)
-    yi: np.ndarray
+    xi: np.ndarray         # int64 per robot: start lattice point (draw_starts scratch);
+    yi: np.ndarray         # cell moves: the lattice point the robot stands on
     x: np.ndarray          # float64 per robot: centre (cm) at the last check
     y: np.ndarray
     psi0: np.ndarray       # float64 per robot: initial heading of a fresh robot (rad)
@@ -87,6 +97,11 @@ class Slots(NamedTuple):
     decisions: np.ndarray  # int64 per robot: decisions it moved in
     arrive_s: np.ndarray   # float64 per robot: time it reached its goal (s)
     reward: np.ndarray     # float64 per robot: reward of the last decision (0 if parked)
+    tx: np.ndarray         # int64 per robot, cell moves: the target of the move
+    ty: np.ndarray
+    d2_grid: np.ndarray    # int64 per robot, cell moves: d2 between the lattice points
+    clock_s: np.ndarray    # float64 (runs, slots), cell moves: episode time at the step start
+    step_s: np.ndarray     # float64 (runs, slots), cell moves: how long this step has lasted
     given_start: np.ndarray    # bool: the slot's next start is xi, yi as set by the caller
     given_actions: np.ndarray  # bool: the decisions' actions are action as set by the caller
     started: np.ndarray    # int64 (runs,): episodes started so far (the next episode index)
@@ -106,7 +121,9 @@ def make_slots(runs: int, slots: int, robots: int, first_episode: int = 0) -> Sl
         g=z(per_robot, np.int64), state=z(per_robot, np.int64),
         action=z(per_robot, np.int64), fail=z(per_robot, np.int64),
         arrived=z(per_robot, np.bool_), path_cm=z(per_robot), decisions=z(per_robot, np.int64),
-        arrive_s=z(per_robot), reward=z(per_robot), given_start=z(shape, np.bool_),
+        arrive_s=z(per_robot), reward=z(per_robot), tx=z(per_robot, np.int64),
+        ty=z(per_robot, np.int64), d2_grid=z(per_robot, np.int64), clock_s=z(shape),
+        step_s=z(shape), given_start=z(shape, np.bool_),
         given_actions=z(shape, np.bool_), started=np.full(runs, first_episode, np.int64))
 
 
@@ -184,6 +201,8 @@ def _start_slot(world, rules, geo, rng, s, r, p):
     for i in range(n):
         s.state[r, p, i] = continuous_state(world, s.x[r, p, i], s.y[r, p, i],
                                             s.d2[r, p, i], 0)
+        s.d2_grid[r, p, i] = np.int64(s.d2[r, p, i])   # lattice starts: whole cm^2
+    s.clock_s[r, p] = 0.0
     s.live[r, p] = True
     s.episode[r, p] = s.started[r]
     s.started[r] += 1
@@ -213,7 +232,14 @@ def begin_run(q, world, rules, geo, rng, s, r, last_episode, learn, moving, coun
                 a = (s.action[r, p, i] if s.given_actions[r, p]
                      else choose_action(q, i, s.state[r, p, i], eps, rng))
                 s.action[r, p, i] = a
-                s.chi[r, p, i] = a * HEADING_RAD
+                if geo.cell_moves:
+                    s.tx[r, p, i] = s.xi[r, p, i] + ACTION_DX[a]
+                    s.ty[r, p, i] = s.yi[r, p, i] + ACTION_DY[a]
+                    s.chi[r, p, i] = math.atan2(s.ty[r, p, i] - s.y[r, p, i],
+                                                s.tx[r, p, i] - s.x[r, p, i])
+                else:
+                    s.chi[r, p, i] = a * HEADING_RAD
+        s.step_s[r, p] = 0.0
         live += s.live[r, p]
     return live
 
@@ -360,7 +386,7 @@ def end_run(q, world, rules, geo, rng, s, r, learn, counters, stats):
             continue
         if last and not (any_fail or success):
             s.flags[r, p] |= STEP_LIMIT
-        _finish(s, r, p, success, counters, stats)
+        finish(s, r, p, success, counters, stats)
         ended += 1
     return ended
 
@@ -377,7 +403,7 @@ def end_decisions(q, world, rules, geo, rng, s, learn, counters, stats):
 
 
 @njit(**INLINE_JIT)
-def _finish(s, r, p, success, counters, out):
+def finish(s, r, p, success, counters, out):
     """Add an ended episode to its run's statistics (out, counters: that run's) and free
     the slot."""
     n = s.x.shape[2]
@@ -390,6 +416,9 @@ def _finish(s, r, p, success, counters, out):
         steps += s.decisions[r, p, i]
         time_s += s.arrive_s[r, p, i]
     tally(out, flags, success, path / n, steps / n)
+    for c in range(_MOVE_BITS.shape[0]):
+        if flags & _MOVE_BITS[c]:
+            out[_MOVE_CAUSE0 + c] += 1.0
     if success:
         counters[1] += 1
         out[_TIME_S] += time_s / n

@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+import numba
 import numpy as np
 
 from ..config import Config, decision_seconds
@@ -31,10 +32,13 @@ from ..errors import MinibotsError
 from ..kernels.grid import Rules, World
 from ..physics import layout as L
 from ..physics.batch import RobotBatch
+from ..rules import MOVE_CAUSES
+from .cells import aim, check_moves, end_moves, ode_moves
 from .kernels import (MOTION_STAT_COLUMNS, Geometry, Slots, begin_decisions,
                       check_decisions, end_decisions, make_slots)
 
 PHYSICAL_MODELS = ("surrogate", "ode")
+POSE_ROWS = (L.S_X, L.S_Y, L.S_PSI, L.S_COS_PSI, L.S_SIN_PSI)   # kept by OdeMover.halt
 EVAL_SLOTS = 256       # test episodes of a run played at once (enough robots for all cores)
 # A fused mover.play call plays about this many robot-decisions (at least 50 decisions):
 # each call ends with its threads waiting for the slowest run, so calls are long (about
@@ -52,11 +56,17 @@ def geometry(config: Config) -> Geometry:
                     diagonal_cm=board * math.sqrt(2.0),
                     decision_s=float(decision_seconds(config)), check_s=float(m.check_s),
                     random_heading=random,
-                    heading_rad=0.0 if random else math.radians(float(m.initial_heading)))
+                    heading_rad=0.0 if random else math.radians(float(m.initial_heading)),
+                    cell_moves=m.action == "cell", arrive_cm=float(m.arrive_mm) / 10.0,
+                    steer_checks=round(m.steer_s / m.check_s),
+                    timeout_checks=round(m.move_timeout_s / m.check_s))
 
 
 def motion_rules(rules: Rules, config: Config) -> Rules:
-    """The grid Rules with the physical models' step limit (motion.max_decisions)."""
+    """The grid Rules, with the step limit motion.max_decisions when an action holds a
+    heading (a cell move is a grid step: train.max_steps)."""
+    if config.motion.action == "cell":
+        return rules
     return rules._replace(max_steps=int(config.motion.max_decisions))
 
 
@@ -82,6 +92,7 @@ class OdeMover:
         self.x_m = self.batch.state[L.S_X].reshape(shape)
         self.y_m = self.batch.state[L.S_Y].reshape(shape)
         self.psi = self.batch.state[L.S_PSI]
+        self.no_rec = np.zeros((0, L.R_COUNT, 1))     # ode_moves records nothing
 
     def start(self, fresh, x_cm, y_cm, psi_rad) -> None:
         mask = fresh.ravel()
@@ -99,6 +110,27 @@ class OdeMover:
     def command(self, chi_rad) -> None:
         self.batch.command[L.C_CHI] = chi_rad.ravel()
 
+    def move(self, world: World, rules: Rules, geo: Geometry, slots: Slots) -> None:
+        """One joint step of cell moves from rest, fused (cells.ode_moves)."""
+        self.halt()
+        b = self.batch
+        with numba.parallel_chunksize(1):
+            ode_moves(world, rules, geo, slots, self.moving, self.x_m, self.y_m, b.params,
+                      b.state, b.istate, b.rng, b.command, b.diag, self.check_steps,
+                      self.no_rec)
+
+    def halt(self) -> None:
+        """Put the moving robots at rest where they stand (a cell move starts from rest:
+        the motors stopped when the robot arrived; their spin-down is not modelled)."""
+        mask = self.moving.ravel()
+        if not mask.any():
+            return
+        b = self.batch
+        kept = np.ix_(POSE_ROWS, np.flatnonzero(mask))
+        pose = b.state[kept]
+        b.reset(mask)
+        b.state[kept] = pose
+
     def advance(self) -> None:
         self.batch.advance(self.check_steps)
 
@@ -111,6 +143,10 @@ def make_mover(config: Config, model: str, shape: tuple[int, int, int], seed: in
     """The mover of motion model ``model`` for (runs, slots, robots) robots."""
     if model == "ode":
         return OdeMover(config, shape, seed)
+    if model == "surrogate" and config.motion.action == "cell":
+        from .move_surrogate import MoveSurrogateMover
+
+        return MoveSurrogateMover(config, shape, seed)
     if model == "surrogate":
         from .surrogate import SurrogateMover
 
@@ -121,8 +157,11 @@ def make_mover(config: Config, model: str, shape: tuple[int, int, int], seed: in
 def play_decision(mover, world: World, rules: Rules, geo: Geometry, slots: Slots,
                   checks: int) -> None:
     """The motion of one decision with its checks, after begin_decisions and the mover's
-    start / command: the mover's own decide (surrogate), else advance + check_decisions
-    per check interval until no robot moves."""
+    start / command: a cell move (``play_moves``), the mover's own decide (surrogate),
+    else advance + check_decisions per check interval until no robot moves."""
+    if geo.cell_moves:
+        play_moves(mover, world, rules, geo, slots)
+        return
     if hasattr(mover, "decide"):
         mover.decide(world, rules, geo, slots, checks)
         return
@@ -133,6 +172,38 @@ def play_decision(mover, world: World, rules: Rules, geo: Geometry, slots: Slots
             return
 
 
+def play_moves(mover, world: World, rules: Rules, geo: Geometry, slots: Slots,
+               watch: Callable[[int], None] | None = None) -> None:
+    """One joint step of cell moves (``cells``): the mover's own ``move`` (the surrogate),
+    else, from rest, advance + check_moves per check interval, aiming every steer_checks,
+    until every robot has arrived, an episode failed or the step timed out;
+    ``watch(checks done)`` after every check (calibration)."""
+    if watch is None and hasattr(mover, "move"):
+        mover.move(world, rules, geo, slots)
+        return
+    mover.halt()
+    for k in range(geo.timeout_checks):
+        if k and k % geo.steer_checks == 0:
+            aim(slots, mover.moving, mover.x_m, mover.y_m)
+            mover.command(slots.chi)
+        mover.advance()
+        still = check_moves(world, rules, geo, slots, mover.moving, mover.x_m, mover.y_m,
+                            (k + 1) * geo.check_s, k + 1 == geo.timeout_checks)
+        if watch is not None:
+            watch(k + 1)
+        if still == 0:
+            return
+
+
+def end_step(q, world: World, rules: Rules, geo: Geometry, rng, slots: Slots, learn: bool,
+             counters, stats) -> int:
+    """Score the decision just played (cells.end_moves for cell moves, else
+    kernels.end_decisions); the number of episodes that ended."""
+    if geo.cell_moves:
+        return end_moves(q, world, rules, rng, slots, learn, counters, stats)
+    return end_decisions(q, world, rules, geo, rng, slots, learn, counters, stats)
+
+
 def play(q: np.ndarray, rng: np.ndarray, world: World, rules: Rules, geo: Geometry,
          mover, slots: Slots, last_episode: int, learn: bool, counters: np.ndarray,
          stats: np.ndarray, checks: int,
@@ -140,7 +211,7 @@ def play(q: np.ndarray, rng: np.ndarray, world: World, rules: Rules, geo: Geomet
     """Play every run's episodes up to index last_episode (the slots' ``started`` counts
     where each run is), learning if ``learn``; ``progress(ended)`` after each decision
     (or, for a mover with a fused ``play``, after each of its calls)."""
-    if hasattr(mover, "play") and recorder is None:
+    if hasattr(mover, "play") and recorder is None and not geo.cell_moves:
         finished = False
         per_call = max(50, FUSED_ROBOT_DECISIONS // slots.x.size)
         while not finished:
@@ -165,7 +236,7 @@ def play(q: np.ndarray, rng: np.ndarray, world: World, rules: Rules, geo: Geomet
         if recorder is not None:
             recorder.begin(slots)
         play_decision(mover, world, rules, geo, slots, checks)
-        ended = end_decisions(q, world, rules, geo, rng, slots, learn, counters, stats)
+        ended = end_step(q, world, rules, geo, rng, slots, learn, counters, stats)
         if recorder is not None:
             recorder.end(slots, live_before)
         if progress is not None:
@@ -227,15 +298,19 @@ class Recorder:
 
 def stats_rows(stats: np.ndarray) -> list[dict]:
     """Per-run rows as ``train.stats_to_rows`` gives them, plus time_to_goal_s and
-    decisions (means over successful episodes)."""
+    decisions (means over successful episodes; a decision is a joint step under cell
+    moves) and the rates of the in-move causes (fractions)."""
     from ..kernels.learning import STAT_COLUMNS
     from ..training.state import stats_to_rows
 
     rows = stats_to_rows(stats[:, :len(STAT_COLUMNS)])
-    wins = stats[:, MOTION_STAT_COLUMNS.index("success")]
-    for row, s, w in zip(rows, stats, wins):
-        row["time_to_goal_s"] = s[MOTION_STAT_COLUMNS.index("time_s_sum")] / w if w else math.nan
-        row["decisions"] = s[MOTION_STAT_COLUMNS.index("decisions_sum")] / w if w else math.nan
+    col = {name: k for k, name in enumerate(MOTION_STAT_COLUMNS)}
+    for row, s in zip(rows, stats):
+        w, n = s[col["success"]], s[col["episodes"]]
+        row["time_to_goal_s"] = s[col["time_s_sum"]] / w if w else math.nan
+        row["decisions"] = s[col["decisions_sum"]] / w if w else math.nan
+        for name, _ in MOVE_CAUSES:
+            row[f"{name}_rate"] = s[col[name]] / n
     return rows
 
 

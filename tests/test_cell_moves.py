@@ -1,0 +1,302 @@
+"""Cell moves (physics.md section 9): one action drives the robot to the neighbouring
+lattice point under closed-loop control, under ode and the surrogate."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+
+from minibots import seeding
+from minibots.config import from_dict, to_dict
+from minibots.envs.game import Game
+from minibots.envs.motion_game import MotionGame
+from minibots.errors import ConfigError
+from minibots.motion import lockstep
+from minibots.motion import move_calibration as mc
+from minibots.physics import batch as batch_module
+from minibots.rules import COLLISION, COLLISION_IN_MOVE, STALLED, STEP_LIMIT, ZONE_IN_MOVE
+from minibots.trajectories import record_runs
+from minibots.world import build_rules, build_world_for
+
+pytestmark = pytest.mark.kernel
+
+QUIET = {"control": {"noise": 0.0}, "solver": {"dt_s": 2.5e-5}}   # within 0.5 % of the speeds
+V_MM_S = 1.469   # section 5.1: forward speed at 1050 rad/s (mm/s)
+SPIN_UP_S = 0.025
+
+
+def cell_config(scenario="single", robot=QUIET, model="ode", heading=0, **motion):
+    return from_dict({"scenario": scenario, "robot": robot,
+                      "motion": {"model": model, "action": "cell", "initial_heading": heading,
+                                 **motion}})
+
+
+def one_step(cfg, starts, actions, seed=0):
+    """A MotionGame episode from lattice starts, one joint step of the given actions."""
+    game = MotionGame(cfg)
+    game.reset(np.random.default_rng(seed), starts=starts)
+    return game, game.step(np.array(actions))
+
+
+# physics.md 9's prototype measurements of moves after a turn from rest (noise on): 45
+# degrees then diagonal 20.0-20.7 s, 90 then straight 24.8-25.0 s
+PROTOTYPE_S = {(1, 0): 20.35, (2, 0): 24.9}
+
+
+@pytest.mark.parametrize("action, heading", [(0, 0), (1, 45), (1, 0), (2, 0)])
+def test_a_lone_robot_arrives_in_the_time_the_speed_oracles_give(action, heading):
+    """From rest facing the move: the segment less arrive_mm at the forward speed of
+    section 5.1 (plus the spin-up); after a turn, the prototype's times. The robot stops
+    within arrive_mm of the target."""
+    cfg = cell_config(heading=heading)
+    game, result = one_step(cfg, [[10, 10]], [action])
+    s = game.slots
+    length_mm = 10.0 * math.hypot(s.tx[0, 0, 0] - 10, s.ty[0, 0, 0] - 10)
+    assert length_mm == pytest.approx(10.0 * (math.sqrt(2.0) if action % 2 else 1.0))
+    if action * 45 == heading:
+        assert s.step_s[0, 0] == pytest.approx(SPIN_UP_S + (length_mm - 0.2) / V_MM_S,
+                                               rel=0.02)
+    else:
+        assert s.step_s[0, 0] == pytest.approx(PROTOTYPE_S[action, heading], rel=0.06)
+    miss_mm = 10.0 * math.hypot(s.x[0, 0, 0] - s.tx[0, 0, 0], s.y[0, 0, 0] - s.ty[0, 0, 0])
+    assert miss_mm <= 0.2
+    assert s.fail[0, 0, 0] == 0 and not result.terminated[0]
+    assert 10.0 * s.path_cm[0, 0, 0] == pytest.approx(length_mm - 0.2, rel=0.1)
+    # the step is the grid's: the reward of a move of that length (per_cm step cost)
+    rules = build_rules(cfg)
+    assert result.reward[0] == pytest.approx(-rules.c * length_mm / 10.0)
+    # the state is that of the target lattice point
+    assert game.info(0)["position"] == (s.tx[0, 0, 0], s.ty[0, 0, 0])
+
+
+def test_a_move_past_its_timeout_stalls():
+    """A 90-degree turn and a move need about 23 s: a 10 s timeout stops it, cause
+    stalled, -L, the episode over."""
+    cfg = cell_config(move_timeout_s=10.0)
+    game, result = one_step(cfg, [[10, 10]], [2])
+    assert game.slots.fail[0, 0, 0] == STALLED
+    assert game.slots.step_s[0, 0] == pytest.approx(10.0)
+    assert result.terminated[0] and result.reward[0] == -1000.0
+
+
+CROSSING = {"name": "crossing", "board_cm": 30, "zone": {"x": [28, 29], "y": [28, 29]},
+            "goals": [[2, 2], [28, 2]], "starts": [{"x": 10, "y": 15}, {"x": 11, "y": 10}]}
+
+
+@pytest.mark.parametrize("model", ["ode", "surrogate"])
+def test_robots_crossing_in_a_step_collide_in_the_move_although_the_grid_allows_it(model):
+    """Robot 1 at (11, 10) drives straight up into (11, 11) while robot 0 at (10, 15),
+    facing up too, first turns 45 degrees before it leaves for (9, 16), away from robot 1:
+    on the grid the step ends with them 5.4 cm apart (5.1 at its start), but robot 1 comes
+    within a body diameter of robot 0 while robot 0 is still turning."""
+    starts, actions = [[10, 15], [11, 10]], [3, 2]
+    grid = Game(from_dict({"scenario": CROSSING}))
+    grid.reset(np.random.default_rng(0), starts=starts)
+    assert not grid.step(np.array(actions)).terminated.any()
+    robot = QUIET if model == "ode" else {}
+    cfg = cell_config(CROSSING, robot=robot, model=model, heading=90)
+    game, result = one_step(cfg, starts, actions)
+    fail = game.slots.fail[0, 0]
+    assert list(fail & COLLISION_IN_MOVE) == [COLLISION_IN_MOVE] * 2
+    assert not (fail & COLLISION).any()
+    assert result.terminated.all() and list(result.reward) == [-1000.0, -1000.0]
+
+
+def test_the_zone_under_a_diagonal_move_fails_it_in_the_move():
+    """A diagonal move (10, 9) -> (11, 10) passes over one of its side points, (11, 9) or
+    (10, 10) (its centre's nearest lattice point on the way): with that one in the zone the
+    grid allows the move, the robot fails zone_in_move; with the other, it arrives."""
+    failed = []
+    for side in ([11, 9], [10, 10]):
+        scenario = {"name": "corner", "board_cm": 30,
+                    "zone": {"x": [side[0]] * 2, "y": [side[1]] * 2},
+                    "goals": [[2, 2]], "starts": [{"x": 10, "y": 9}]}
+        grid = Game(from_dict({"scenario": scenario}))
+        grid.reset(np.random.default_rng(0), starts=[[10, 9]])
+        assert not grid.step(np.array([1])).terminated.any()
+        game, result = one_step(cell_config(scenario), [[10, 9]], [1])
+        failed.append(int(game.slots.fail[0, 0, 0]))
+    assert sorted(failed) == [0, ZONE_IN_MOVE]
+
+
+def goal_seeking_policy(world, runs, seed=0):
+    """Tables whose greedy action takes each robot to the lattice point nearest its goal
+    (a tiny random part breaks ties): typical moves, few reversals."""
+    from minibots.rules import ACTION_DX, ACTION_DY
+
+    point = np.arange(world.n_states) // world.state_stride
+    x, y = point // world.size, point % world.size
+    robots = world.cell.shape[0]
+    q = np.random.default_rng(seed).normal(scale=1e-6,
+                                           size=(runs, robots, world.n_states, 2, 8))
+    for i in range(robots):
+        for a in range(8):
+            q[:, i, :, :, a] -= np.hypot(x + ACTION_DX[a] - world.goal_x[i],
+                                         y + ACTION_DY[a] - world.goal_y[i])[None, :, None]
+    return q
+
+
+def test_ode_cell_moves_visit_the_grid_episode_lattice_points():
+    """Noise off, the grid episode drawn from the same test stream: every joint step ends
+    on the grid episode's lattice points, with its failures, until a failure only motion
+    sees stops it (a failing step's robots stop where they are)."""
+    cfg = from_dict({"scenario": "a", "train": {"max_steps": 8},
+                     "robot": {"control": {"noise": 0.0}, "solver": {"dt_s": 5e-5}},
+                     "motion": {"model": "ode", "action": "cell", "initial_heading": 0}})
+    world, rules = build_world_for(cfg), build_rules(cfg)
+    runs, robots = 3, world.cell.shape[0]
+    q = goal_seeking_policy(world, runs)
+    rng = seeding.states(11, runs, seeding.TEST)
+    grid = record_runs(q, rng.copy(), world, rules, 1, 1)
+    rec = lockstep.Recorder(runs, robots, 1)
+    lockstep.evaluate_motion(q, cfg, "ode", 1, rng.copy(), 0, recorder=rec)
+    ode = rec.arrays()
+    compared = 0
+    for r in range(runs):
+        steps, flags = int(ode["steps"][r, 0]), int(ode["flags"][r, 0])
+        motion_only = flags & (COLLISION_IN_MOVE | ZONE_IN_MOVE | STALLED)
+        if not motion_only:
+            assert steps == grid.steps[r, 0] and flags == grid.flags[r, 0]
+        whole = steps if (flags & ~STEP_LIMIT) == 0 else steps - 1   # steps that ended
+        points = np.floor(np.stack([ode["xs"][r, 0, :whole + 1],
+                                    ode["ys"][r, 0, :whole + 1]]) + 0.5)
+        expected = np.stack([grid.xs[r, 0, :whole + 1], grid.ys[r, 0, :whole + 1]])
+        assert (points == expected).all()
+        compared += whole
+    assert compared >= 12
+
+
+def test_the_fused_ode_step_equals_the_check_by_check_loop(monkeypatch):
+    """OdeMover.move (cells.ode_moves, one call per joint step, slots in parallel) gives
+    the results of lockstep.play_moves' Python loop of advance and check_moves calls."""
+    cfg = from_dict({"scenario": "a", "train": {"max_steps": 3},
+                     "robot": {"solver": {"dt_s": 1e-4}},
+                     "motion": {"model": "ode", "action": "cell"}})
+    q = goal_seeking_policy(build_world_for(cfg), 2)
+    out = []
+    for fused in (True, False):
+        if not fused:   # (serial physics calls: a parallel launch per check is slow)
+            monkeypatch.delattr(lockstep.OdeMover, "move")
+            monkeypatch.setattr(batch_module, "PARALLEL_MIN_SUBSTEPS", 2**62)
+        rec = lockstep.Recorder(2, q.shape[1], 3)
+        rows = lockstep.evaluate_motion(q, cfg, "ode", 3, seeding.states(4, 2, seeding.TEST),
+                                        7, recorder=rec)
+        out.append((rows, rec.arrays()))
+    assert out[0][0] == out[1][0]
+    for key, value in out[0][1].items():
+        np.testing.assert_array_equal(value, out[1][1][key], err_msg=key)
+
+
+def _calibration(config, duration, progress=1.0, side=0.0):
+    """A move calibration whose every sample has the given duration (s) and path 1 cm."""
+    doc = {"format": mc.FORMAT, "version": mc.VERSION, "samples": 1, "seed": 0,
+           "motion": {"check_s": config.motion.check_s, "steer_s": config.motion.steer_s,
+                      "arrive_mm": config.motion.arrive_mm,
+                      "move_timeout_s": config.motion.move_timeout_s},
+           "robot": to_dict(config.robot), "situations": {}}
+    for k, sit in enumerate(mc.SITUATIONS):
+        d = duration(k, sit) if callable(duration) else duration
+        doc["situations"][mc.name(sit)] = {"duration_s": [d], "depart_s": [d / 2],
+                                           "path_cm": [1.0], "progress": [progress],
+                                           "side": [side]}
+    return doc
+
+
+def test_surrogate_moves_take_their_situation_s_calibrated_time(monkeypatch):
+    """The first move's situation is its start heading's sector, a later move's the turn
+    from the last move; each takes its situation's drawn duration."""
+    from minibots.motion import move_surrogate
+
+    cfg = cell_config(model="surrogate", robot={}, heading=90)
+    doc = _calibration(cfg, lambda k, sit: 10.0 + k)
+    monkeypatch.setattr(move_surrogate, "_load", lambda path: doc)
+    game = MotionGame(cfg)
+    game.reset(np.random.default_rng(0), starts=[[10, 10]])
+    times = []
+    for action in (0, 1, 5):      # from heading 90 to 0: the first move, turn 2 (clockwise)
+        game.step(np.array([action]))
+        times.append(game.slots.step_s[0, 0])
+    assert times == [10.0 + mc.situation_index(True, 6, False),
+                     10.0 + mc.situation_index(False, 1, True),
+                     10.0 + mc.situation_index(False, 4, True)]
+    assert game.positions()[0].tolist() == [11.0, 10.0]    # +x, +x+y, -x-y
+    assert game.slots.path_cm[0, 0, 0] == pytest.approx(3.0)
+
+
+def test_a_surrogate_sample_that_did_not_arrive_stalls(monkeypatch):
+    from minibots.motion import move_surrogate
+
+    cfg = cell_config(model="surrogate", robot={})
+    monkeypatch.setattr(move_surrogate, "_load",
+                        lambda path: _calibration(cfg, 60.0, progress=0.3))
+    game, result = one_step(cfg, [[10, 10]], [0])
+    assert game.slots.fail[0, 0, 0] == STALLED and result.terminated[0]
+    assert game.positions()[0] == pytest.approx([10.3, 10.0])
+
+
+@pytest.mark.parametrize("key, value, message", [
+    ("motion.steer_s", 0.015, "motion.steer_s = 0.015: expected an integer multiple"),
+    ("motion.move_timeout_s", 0.005, "motion.move_timeout_s = 0.005: expected an integer"),
+    ("env.move_order", "sequential", "cell moves (motion.action: cell) move every robot"),
+])
+def test_bad_cell_move_settings(key, value, message):
+    section, leaf = key.split(".")
+    data = {"motion": {"model": "ode"}}
+    data.setdefault(section, {})[leaf] = value
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        from_dict(data)
+
+
+def test_the_shipped_move_calibration_loads_and_fits_the_default_robot():
+    from minibots.motion.move_surrogate import MoveSurrogateMover
+
+    mover = MoveSurrogateMover(cell_config(model="surrogate", robot={}), (1, 1, 1), 0)
+    durations = mover.table[0]
+    straight = durations[mc.situation_index(False, 0, False)]
+    assert straight.mean() == pytest.approx((10.0 - 0.2) / V_MM_S, rel=0.03)
+    assert (durations[mc.situation_index(False, 2, False)].mean()
+            > durations[mc.situation_index(False, 1, False)].mean() > straight.mean())
+
+
+def test_cli_calibrate_cell_moves_and_evaluate_under_them(tmp_path):
+    """`minibots calibrate` measures cell moves by default; a surrogate evaluation with
+    that calibration reports the in-move failures; the robots' numbers are plausible."""
+    from conftest import CONFIGS, TINY, invoke_cli, sets
+
+    cal = tmp_path / "moves.yaml"
+    fast = ["robot.solver.dt_s=1e-4", "motion.move_timeout_s=20"]
+    done = invoke_cli("calibrate", "--config", CONFIGS / "physics.yaml", "--out", cal, "-q",
+                      "--samples", "2", *sets(fast))
+    assert done.exit_code == 0, done.output
+    doc = mc.load(cal)
+    assert doc["motion"]["move_timeout_s"] == 20.0 and doc["samples"] == 2
+    aligned = doc["situations"]["after_turn0_straight"]
+    assert aligned["progress"] == [1.0, 1.0]
+    assert np.mean(aligned["duration_s"]) == pytest.approx(6.8, rel=0.05)
+    assert "after_turn0_straight" in done.stdout and f"wrote {cal}" in done.stdout
+    run = tmp_path / "run"
+    done = invoke_cli("train", "--config", CONFIGS / "single.yaml", "--out", run, "-q",
+                      *sets(TINY))
+    assert done.exit_code == 0, done.output
+    out = tmp_path / "sur.csv"
+    done = invoke_cli("evaluate", "--run", run, "--out", out, "--motion", "surrogate",
+                      "--episodes", "20", "-q",
+                      *sets(fast + [f"motion.calibration={cal}"]))
+    assert done.exit_code == 0, done.output
+    assert "single on surrogate (cell moves): time to goal" in done.stdout
+    assert "failed in the move: collision in move" in done.stdout
+    import csv
+
+    row = next(csv.DictReader(out.open()))
+    assert row["motion_action"] == "cell"
+    assert {"collision_in_move_rate_mean", "zone_in_move_rate_mean", "stalled_rate_mean"} \
+        <= set(row)
+    # a calibration made for other move settings is refused
+    done = invoke_cli("evaluate", "--run", run, "--out", tmp_path / "x.csv", "--motion",
+                      "surrogate", "--episodes", "2", "-q",
+                      *sets(["robot.solver.dt_s=1e-4", f"motion.calibration={cal}"]))
+    assert done.exit_code == 2
+    assert "calibrated with motion.move_timeout_s = 20.0, the config has 60.0" in done.stderr
