@@ -1,6 +1,7 @@
 """The README's Table 2 at the paper's budget, from the committed compact results alone.
 
     .venv/bin/python experiments/paper_table.py [experiments/results/paper] > table.md
+    .venv/bin/python experiments/paper_table.py --readme   # rewrite README.md's table
 
 Every cell shows the runs finished so far (of 20): success (%) and path in cm (strict
 reading), then no failure (%) and path in moves (the paper's reading), mean ± std over
@@ -39,19 +40,36 @@ def cell_text(runs_dir: Path, total: int = 20) -> str:
             f"{_pm([t['path_steps'] for t in test], digits=2)} moves ({count})")
 
 
-def main(root: Path) -> None:
-    print("| scenario | algorithm | paper: success % / path cm | minibots: success % / path "
-          "cm; no failure % / path moves (runs) | minibots, parked robots ignored |")
-    print("|---|---|---|---|---|")
+README = Path(__file__).resolve().parent.parent / "README.md"
+BEGIN, END = "<!-- paper-table2 (experiments/paper_table.py) -->\n", "<!-- /paper-table2 -->"
+
+
+def table(root: Path) -> str:
+    lines = ["| scenario | algorithm | paper: success % / path cm | minibots: success % / path "
+             "cm; no failure % / path moves (runs) | minibots, parked robots ignored |",
+             "|---|---|---|---|---|"]
     for scenario, paper in PAPER.items():
         for k, (algorithm, label) in enumerate(ALGORITHMS.items()):
             cell = f"algorithm={algorithm},scenario={scenario}"
             mine = cell_text(root / "table2" / "cells" / cell / "runs")
             unparked = (cell_text(root / "table2_unparked" / "cells" / cell / "runs")
                         if scenario in "cef" else "")
-            print(f"| {scenario} | {label} | {paper[2 * k]} / {paper[2 * k + 1]} | {mine} | "
-                  f"{unparked} |")
+            lines.append(f"| {scenario} | {label} | {paper[2 * k]} / {paper[2 * k + 1]} | "
+                         f"{mine} | {unparked} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(args: list[str]) -> None:
+    readme = "--readme" in args
+    args = [a for a in args if a != "--readme"]
+    text = table(Path(args[0] if args else README.parent / "experiments/results/paper"))
+    if not readme:
+        print(text, end="")
+        return
+    doc = README.read_text()
+    head, rest = doc.split(BEGIN)
+    README.write_text(head + BEGIN + text + END + rest.split(END, 1)[1])
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1] if len(sys.argv) > 1 else "experiments/results/paper"))
+    main(sys.argv[1:])

@@ -54,5 +54,6 @@ robot:
     omega_rotate_rad_s: 1050.0, noise: 0.05, noise_hold: control, phase_lock: true,
     decision_s: 2.0, heading_lo_deg: 1.5, heading_hi_deg: 6.0, reverse_allowed: false}
   solver: {dt_s: 1.0e-05, pgs_max_sweeps: 40, pgs_tolerance: 1.0e-07, stick_test: true}
-motion: {model: grid, decision_s: null, check_s: 0.01, max_decisions: 2000, board_margin_cm: 0.1,
-  initial_heading: random, calibration: null}
+motion: {model: grid, action: cell, decision_s: null, check_s: 0.01, max_decisions: 2000,
+  steer_s: 0.1, arrive_mm: 0.2, move_timeout_s: 60.0, board_margin_cm: 0.1, initial_heading: random,
+  calibration: null}

@@ -1,0 +1,106 @@
+"""Bring the finished runs of a paper computation into this checkout, between sessions.
+
+    .venv/bin/python experiments/collect_paper.py SOURCE [SWEEP ...]
+
+SOURCE is the checkout the long ``minibots sweep --profile paper`` runs in (a git worktree
+of a fixed commit, e.g. ../paper; experiments/README.md says how it is started). For each
+sweep (default: every one SOURCE has under experiments/results/paper/):
+
+1. copy every finished run's compact result (runs/run-NNN.json and .npz, not the Q tables
+   kept on that machine) that is not here yet;
+2. write each cell's config.yaml as this checkout resolves the sweep file, and re-hash
+   the run documents to it. A config key added since the computation started keeps its
+   default there, so the results stand; a cell whose stored config means anything else
+   is refused;
+3. assemble every cell whose runs are all here, and rewrite sweep.csv.
+
+Then commit experiments/results/paper and refresh the README's table
+(experiments/paper_table.py).
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+from pathlib import Path
+
+from minibots import compact, sweep_runs
+from minibots.config import dump_yaml, load_config
+from minibots.sweep import load_sweep
+
+REPO = Path(__file__).resolve().parent.parent
+RESULTS = Path("experiments") / "results" / "paper"
+
+
+def copy_runs(source: Path, target: Path) -> int:
+    """Copy the compact results of SOURCE's cells that target lacks; returns how many."""
+    copied = 0
+    for json_file in sorted(source.glob("cells/*/runs/run-*.json")):
+        here = target / json_file.relative_to(source)
+        if here.exists():
+            continue
+        here.parent.mkdir(parents=True, exist_ok=True)
+        recording = json_file.with_suffix(".npz")
+        if recording.exists():
+            shutil.copyfile(recording, here.with_suffix(".npz"))
+        shutil.copyfile(json_file, here)   # last: it marks the run done
+        copied += 1
+    return copied
+
+
+def rehash(target: Path, sweep) -> None:
+    """Every cell's config.yaml and its runs' config_sha256 as this checkout writes them."""
+    for cell in sweep.cells:
+        where = sweep_runs.cell_dir(target, cell)
+        stored = where / "config.yaml"
+        if not stored.exists():
+            continue
+        if load_config(stored) != cell.config:
+            raise SystemExit(f"{stored}: not the config this checkout resolves for "
+                             f"{cell.id}; nothing changed for it")
+        stored.write_text(dump_yaml(cell.config))
+        digest = compact.config_sha256(cell.config)
+        for path in sorted((where / "runs").glob("run-*.json")):
+            doc = json.loads(path.read_text())
+            if doc.get("config_sha256") != digest:
+                doc["config_sha256"] = digest
+                path.write_text(json.dumps(doc, indent=1) + "\n")
+
+
+def collect(source_root: Path, name: str) -> None:
+    source, target = source_root / RESULTS / name, REPO / RESULTS / name
+    sweep = load_sweep(REPO / "experiments" / f"{name}.yaml", profile="paper")
+    copied = copy_runs(source, target)
+    for cell in sweep.cells:
+        config = sweep_runs.cell_dir(source, cell) / "config.yaml"
+        here = sweep_runs.cell_dir(target, cell) / "config.yaml"
+        if config.exists() and not here.exists():
+            here.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(config, here)
+    if (source / "sweep.yaml").exists() and not (target / "sweep.yaml").exists():
+        shutil.copyfile(source / "sweep.yaml", target / "sweep.yaml")
+    rehash(target, sweep)
+    assembled = 0
+    for cell in sweep.cells:
+        docs = sweep_runs.finished_runs(target, cell)
+        if len(docs) == cell.config.train.runs:
+            sweep_runs.assemble_cell(target, cell, docs)
+            assembled += 1
+    if (target / "sweep.yaml").exists():
+        sweep_runs.write_table(target, sweep)
+    done = sum(len(sweep_runs.finished_runs(target, c)) for c in sweep.cells)
+    total = sum(c.config.train.runs for c in sweep.cells)
+    print(f"{name}: {copied} runs copied, {done} of {total} runs here, "
+          f"{assembled} cells complete")
+
+
+def main(argv: list[str]) -> None:
+    source_root = Path(argv[0]).resolve()
+    names = argv[1:] or sorted(p.name for p in (source_root / RESULTS).iterdir() if p.is_dir())
+    for name in names:
+        collect(source_root, name)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
