@@ -1,61 +1,48 @@
 #!/usr/bin/env bash
-# Policies on the real dynamics: train Table 2's scenarios on the grid
-# (experiments/physics_transfer.yaml), then test every policy greedily on grid, surrogate
-# and ode, side by side, with trajectory plots of the physical robots.
-#   bash experiments/physics_transfer.sh [RUNS_DIR]          (default runs/transfer)
-# Environment: PROFILE (quick), TRANSFER_ODE_EPISODES (10 per run; the ode test dominates
-# the cost: about 0.06 s of CPU per robot and decision at dt = 1e-5 with speed noise, and a
-# truncated episode lasts TRANSFER_MAX_DECISIONS (600) decisions), TRANSFER_ODE_DT (the ode
-# test's robot.solver.dt_s, 2e-5: half the cost, speeds within 0.3 % of dt = 1e-5, see
-# tests/test_physics.py::test_coarse_dt_changes_speeds_by_less_than_one_percent),
-# OUT (RUNS_DIR/results).
+# Table 2 under the robot's dynamics (physics.md 9, cell moves): the paper-budget double-Q
+# policies of experiments/results/paper/table2, tested greedily on grid, surrogate and ode.
+#   bash experiments/physics_transfer.sh [SCENARIO ...]          (default: a b c d e f)
+# The compact paper results keep no Q tables, so each scenario's 20 runs are retrained
+# first from the cell's committed config (bit for bit: transfer_table.py checks every
+# run's final test against the committed one) into RUNS/<scenario> (runs/transfer).
+# A scenario whose three CSVs are in OUT is skipped: the table grows over sessions.
+# Environment: RUNS, OUT (experiments/results/physics_transfer), SURROGATE_EPISODES (1000
+# per run), ODE_EPISODES (5 per run; an ode episode of four robots costs about half a
+# minute of 2 cores), ODE_DT (the ode test's robot.solver.dt_s, 2.5e-5: speeds within
+# 0.5 % of dt = 1e-5, the calibration's dt).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 MB=${MINIBOTS:-.venv/bin/minibots}
-RUNS=${1:-runs/transfer}
-OUT=${OUT:-$RUNS/results}
-ODE_EPISODES=${TRANSFER_ODE_EPISODES:-10}
-LIMIT=(--set "motion.max_decisions=${TRANSFER_MAX_DECISIONS:-600}")
-ODE_DT=(--set "robot.solver.dt_s=${TRANSFER_ODE_DT:-2e-5}")
-mkdir -p "$OUT"
-"$MB" sweep --config experiments/physics_transfer.yaml --out "$RUNS" \
-  --profile "${PROFILE:-quick}" --quiet
-dirs=()
-for s in a b c d e f; do dirs+=(--run "$RUNS/cells/algorithm=double,scenario=$s/run"); done
-"$MB" evaluate "${dirs[@]}" --out "$OUT/transfer_grid.csv" --record 4 --overwrite \
-  > /dev/null
-"$MB" evaluate "${dirs[@]}" --motion surrogate "${LIMIT[@]}" --record 4 --overwrite \
-  --out "$OUT/transfer_surrogate.csv" > /dev/null
-"$MB" evaluate "${dirs[@]}" --motion ode --episodes "$ODE_EPISODES" "${LIMIT[@]}" "${ODE_DT[@]}" --record 4 --overwrite \
-  --out "$OUT/transfer_ode.csv" > /dev/null
-for s in a c f; do
+RUNS=${RUNS:-runs/transfer}
+OUT=${OUT:-experiments/results/physics_transfer}
+PAPER=experiments/results/paper/table2/cells
+if [ $# -gt 0 ]; then SCENARIOS=("$@"); else SCENARIOS=(a b c d e f); fi
+mkdir -p "$OUT" "$RUNS"
+for s in "${SCENARIOS[@]}"; do
+  if [ -f "$OUT/grid_$s.csv" ] && [ -f "$OUT/surrogate_$s.csv" ] && [ -f "$OUT/ode_$s.csv" ]; then
+    echo "== $s: done"; continue
+  fi
+  cfg="$PAPER/algorithm=double,scenario=$s/config.yaml"
+  run="$RUNS/$s"
+  echo "== $s: train $(date +%T)"
+  if [ -f "$run/checkpoint.npz" ]; then
+    "$MB" train --resume "$run" --quiet
+  elif [ ! -f "$run/tables.npz" ]; then
+    "$MB" train --config "$cfg" --out "$run" --quiet
+  fi
+  echo "== $s: grid and surrogate tests $(date +%T)"
+  "$MB" evaluate --run "$run" --out "$OUT/grid_$s.csv" --record 4 --overwrite > /dev/null
+  "$MB" evaluate --run "$run" --motion surrogate --episodes "${SURROGATE_EPISODES:-1000}" \
+    --record 4 --overwrite --out "$OUT/surrogate_$s.csv" > /dev/null
+  echo "== $s: ode test $(date +%T)"
+  "$MB" evaluate --run "$run" --motion ode --episodes "${ODE_EPISODES:-5}" \
+    --set "robot.solver.dt_s=${ODE_DT:-2.5e-5}" --record 2 --overwrite \
+    --out "$OUT/ode_$s.csv" > /dev/null
   for m in grid surrogate ode; do
-    n=2; [ "$m" = ode ] && [ "$ODE_EPISODES" -lt 2 ] && n=$ODE_EPISODES
-    "$MB" plot trajectories "$RUNS/cells/algorithm=double,scenario=$s/run" --motion "$m" \
-      --episodes "$n" --out "$OUT/transfer_${s}_$m.png" > /dev/null
+    "$MB" plot trajectories "$run" --motion "$m" --episodes 2 \
+      --out "$OUT/trajectories_${s}_$m.png" > /dev/null
   done
+  [ "$s" = f ] && "$MB" plot animate "$run" --motion ode --episode first-success \
+    --out "$OUT/scenario_f_ode.gif" > /dev/null || true
 done
-"${PYTHON:-.venv/bin/python}" - "$OUT" <<'PY'
-import csv, sys
-from pathlib import Path
-out = Path(sys.argv[1])
-rows = {m: {r["scenario"]: r for r in csv.DictReader(open(out / f"transfer_{m}.csv"))}
-        for m in ("grid", "surrogate", "ode")}
-def pm(r, key, digits=1):
-    m, s = r.get(f"{key}_mean", ""), r.get(f"{key}_std", "")
-    return "-" if m == "" else f"{float(m):.{digits}f} ± {float(s):.{digits}f}"
-lines = ["| scenario | success (%) grid | surrogate | ode | path (cm) grid | surrogate | ode "
-         "| time to goal (s) surrogate | ode | test episodes per run grid / surrogate / ode |",
-         "|---|---|---|---|---|---|---|---|---|---|"]
-for s in rows["grid"]:
-    g, u, o = (rows[m].get(s, {}) for m in ("grid", "surrogate", "ode"))
-    lines.append(f"| {s} | {pm(g, 'success_rate')} | {pm(u, 'success_rate')} | "
-                 f"{pm(o, 'success_rate')} | {pm(g, 'path_length', 2)} | "
-                 f"{pm(u, 'path_length', 2)} | {pm(o, 'path_length', 2)} | "
-                 f"{pm(u, 'time_to_goal_s')} | {pm(o, 'time_to_goal_s')} | "
-                 f"{g.get('test_episodes')} / {u.get('test_episodes')} / "
-                 f"{o.get('test_episodes')} |")
-(out / "transfer.md").write_text("\n".join(lines) + "\n")
-print("\n".join(lines))
-PY
-echo "wrote $OUT"
+"${PYTHON:-.venv/bin/python}" experiments/transfer_table.py "$OUT"
