@@ -36,8 +36,8 @@ test-all: $(STAMP)  ## Run every test, the slow reproduction checks included
 lint: $(STAMP)  ## Check the code with ruff (configured in pyproject.toml)
 	$(BIN)/ruff check .
 
-bench: $(STAMP)  ## Throughput: training (scenario f, 20 runs x 2,000,000 episodes; surrogate 5,000) and physics (1,000 robots)
-	$(BIN)/minibots bench --surrogate-episodes 5000 --physics-robots 1000
+bench: $(STAMP)  ## Throughput: training (scenario f, 20 runs x 2,000,000 episodes; surrogate 5,000), physics (1,000 robots), ode cell moves (256 robots)
+	$(BIN)/minibots bench --surrogate-episodes 5000 --physics-robots 1000 --ode-robots 256
 
 reproduce-check: $(STAMP)  ## Retrain one committed paper-budget run from its seed and compare it bit for bit (a few minutes)
 	$(BIN)/pytest -q -m reproduce_check

@@ -16,7 +16,10 @@ from .training import TrainResult, train
 
 def _config(scenario: str, algorithm: str, runs: int, episodes: int, every: int,
             motion: str = "grid") -> Config:
-    return from_dict({"scenario": scenario, "algorithm": algorithm, "motion": {"model": motion},
+    """A bench training config; under the surrogate an action holds a heading for one
+    decision (the measurement predates cell moves, so its figures stay comparable)."""
+    return from_dict({"scenario": scenario, "algorithm": algorithm,
+                      "motion": {"model": motion, "action": "hold"},
                       "train": {"runs": runs, "episodes": episodes, "epsilon": {"every": every}},
                       "eval": {"curve_points": 0, "episodes": 1}})
 
@@ -107,3 +110,46 @@ def run_bench(scenario: str, algorithm: str, runs: int, episodes: int, every: in
                f"{motion.robot_steps / (motion.episodes_done * runs):.0f} robot-decisions per "
                f"episode; {steps_m / steps:.2f}x the grid's robot-steps/s)")
 
+
+
+def run_ode_moves_bench(robots: int, seed: int = 0, dt_s: float = 2.5e-5) -> Iterator[str]:
+    """Yield the ode cell-move line: ``robots`` lone robots (one slot each), each making one
+    cell move from rest (random heading, the 8 actions in turn) in one fused joint step;
+    simulated robot-seconds per wall second, compile time excluded."""
+    import numpy as np
+
+    from .motion import lockstep
+    from .motion.kernels import MOTION_STAT_COLUMNS, begin_decisions, make_slots
+    from .physics import layout as L
+    from .world import build_rules, build_world_for
+
+    cfg = from_dict({"scenario": "single", "robot": {"solver": {"dt_s": dt_s}},
+                     "motion": {"model": "ode", "action": "cell"}})
+    world, rules, geo = build_world_for(cfg), build_rules(cfg), lockstep.geometry(cfg)
+
+    def one_move(n: int) -> tuple[float, float]:
+        shape = (1, n, 1)
+        s = make_slots(*shape)
+        s.given_start[:] = True
+        s.given_actions[:] = True
+        s.xi[:], s.yi[:] = 5, 20
+        s.action[0, :, 0] = np.arange(n) % 8
+        mover = lockstep.OdeMover(cfg, shape, seed)
+        q = np.zeros((1, 1, world.n_states, 2, 8))
+        counters = np.zeros((1, 3), np.int64)
+        begin_decisions(q, world, rules, geo, np.array([[1, 2, 3, 4]], np.uint64), s, n,
+                        False, mover.moving, counters)
+        mover.start(s.fresh, s.x, s.y, s.psi0)
+        mover.command(s.chi)
+        tic = time.perf_counter()
+        lockstep.play_moves(mover, world, rules, geo, s)
+        wall = time.perf_counter() - tic
+        lockstep.end_step(q, world, rules, geo, np.ones((1, 4), np.uint64), s, False,
+                          counters, np.zeros((1, len(MOTION_STAT_COLUMNS))))
+        return float(mover.batch.diag[L.D_STEPS].sum()) * dt_s, wall
+
+    one_move(2)   # compile, or load the cached kernels
+    robot_s, wall = one_move(robots)
+    yield (f"  ode cell moves: {robot_s / wall:,.0f} simulated robot-s per wall s ({robots} "
+           f"lone robots, one move each from rest: {robot_s:,.0f} robot-s in {wall:.1f} s, "
+           f"dt {dt_s:g} s)")

@@ -178,9 +178,13 @@ def bench(
     physics_robots: int = typer.Option(0, help="Also measure the physics integration with "
                                        "this many robots under heading control (make bench: "
                                        "1000; 0 skips it)."),
+    ode_robots: int = typer.Option(0, help="Also measure ode cell moves: this many lone "
+                                   "robots, one move each, in simulated robot-seconds per "
+                                   "second (make bench: 256; 0 skips it)."),
 ) -> None:
     """Measure training throughput: episodes/s and robot-steps/s, all cores and one thread;
-    optionally surrogate training and the physics integration's robot-substeps/s."""
+    optionally surrogate training, the physics integration's robot-substeps/s and ode cell
+    moves' simulated robot-seconds per second."""
     from .bench import run_bench
 
     if training:
@@ -191,6 +195,11 @@ def bench(
         from .physics.bench import run_physics_bench
 
         for line in run_physics_bench(robots=physics_robots):
+            typer.echo(line)
+    if ode_robots:
+        from .bench import run_ode_moves_bench
+
+        for line in run_ode_moves_bench(ode_robots):
             typer.echo(line)
 
 

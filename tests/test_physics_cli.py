@@ -170,3 +170,14 @@ def test_bench_measures_the_physics_integration():
     assert "16 robots under heading control" in lines[0]
     assert "all cores" in lines[2] and "M robot-substeps/s" in lines[2] and "robot-s/s" in lines[2]
     assert "one thread" in lines[4] and "python twin" in lines[5] and "faster" in lines[5]
+
+
+def test_bench_measures_ode_cell_moves():
+    """8 lone robots, one move each (the 8 actions): about 6.8-45 simulated s each."""
+    result = CliRunner().invoke(app, ["bench", "--no-training", "--ode-robots", "8"])
+    assert result.exit_code == 0, result.stderr
+    line = result.stdout.strip()
+    assert line.startswith("ode cell moves: ") and "simulated robot-s per wall s" in line
+    robot_s = float(line.split("one move each from rest: ")[1].split(" robot-s")[0]
+                    .replace(",", ""))
+    assert 8 * 6.5 < robot_s < 8 * 60.0
