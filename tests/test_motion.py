@@ -497,3 +497,27 @@ def test_surrogate_draws_every_rate_set_a_decision_uses():
         lockstep.make_mover = mover_of
     assert seen["decisions"] > 1000
     assert np.all(seen["skipped"] > 0.05 * seen["decisions"]), seen
+
+
+@pytest.mark.parametrize("actions", [[0, 4], [4, 0]])
+def test_held_decision_reward_is_the_method_s_shaped_reward(actions):
+    """Two robots 8 cm apart driving towards (gradient -1: weight 1.5) or away from each
+    other: each decision's reward is -(b k (1 - d / D) + c) of the centres' distance d
+    after it (D the board's diagonal), computed here from the poses as method.md writes it."""
+    from minibots.envs.motion_game import MotionGame
+
+    scenario = {"name": "pair", "board_cm": 30, "zone": {"x": [28, 29], "y": [28, 29]},
+                "goals": [[2, 2], [28, 2]], "starts": [{"x": 11, "y": 15}, {"x": 19, "y": 15}]}
+    cfg = from_dict({"scenario": scenario, "reward": {"k": 2.0, "c": 0.5},
+                     "motion": {"action": "hold", "model": "surrogate", "initial_heading": 0}})
+    game = MotionGame(cfg)
+    game.reset(np.random.default_rng(1), starts=[[11, 15], [19, 15]])
+    d_before = 8.0
+    for _ in range(2):
+        result = game.step(np.array(actions))
+        (x0, y0), (x1, y1) = game.positions()
+        d = math.hypot(x1 - x0, y1 - y0)
+        b = 1.5 if d < d_before else 1.0
+        expected = -(b * 2.0 * (1.0 - d / (30.0 * math.sqrt(2.0))) + 0.5)
+        assert result.reward == pytest.approx([expected, expected], rel=1e-12)
+        d_before = d

@@ -234,16 +234,25 @@ def joint_step(world, rules, x, y, parked, d2_old, g_old, actions, order,
             continue
         g = np.int64(np.sign(d2_new[i] - d2_old[i]))
         g_new[i] = g
-        if fail[i] != 0:
-            any_fail = True
-            reward[i] = -rules.L
-        elif arrived[i]:
-            reward[i] = rules.L
-        else:
-            gs = g if rules.gradient_new else g_old[i]
-            b = 1.5 if gs < 0 else 1.0
-            r = -(b * rules.k * world.closeness[index(d2_new[i])] + rules.c)
-            if rules.step_cost_per_cm:
-                r *= step_len[i]
-            reward[i] = r
+        any_fail |= fail[i] != 0
+        reward[i] = step_reward(rules, fail[i] != 0, arrived[i], g, g_old[i],
+                                world.closeness[index(d2_new[i])], step_len[i])
     return any_fail
+
+
+@njit(**INLINE_JIT)
+def step_reward(rules, failed, arrived, g, g_old, closeness, step_len):
+    """The reward of one robot's step (method.md 4.3): -L on failure, +L on arrival, else
+    minus the proximity term (weighted 1.5 when the gradient sign of the reading is
+    negative) and the step cost, times the step length under the per_cm step cost.
+    closeness is 1 - d / D of the nearest counted robot (0 with none)."""
+    if failed:
+        return -rules.L
+    if arrived:
+        return rules.L
+    gs = g if rules.gradient_new else g_old
+    b = 1.5 if gs < 0 else 1.0
+    r = -(b * rules.k * closeness + rules.c)
+    if rules.step_cost_per_cm:
+        r *= step_len
+    return r

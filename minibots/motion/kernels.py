@@ -38,7 +38,7 @@ from numba import njit
 
 from ..kernels.grid import (ACTION_DX, ACTION_DY, COLLISION, IN_ZONE, OFF_BOARD, ON_OTHER_GOAL,
                             OTHER_GOAL, OWN_GOAL, STEP_LIMIT, ZONE, _counts, draw_starts,
-                            encode_state, epsilon_at)
+                            encode_state, epsilon_at, step_reward)
 from ..rules import MOVE_CAUSES
 from ..kernels.learning import STAT_COLUMNS, choose_action, tally, update
 from ..kernels.options import INLINE_JIT, JIT
@@ -349,17 +349,12 @@ def end_run(q, world, rules, geo, rng, s, r, learn, counters, stats):
             counters[0] += 1
             s.decisions[r, p, i] += 1
             g = np.int64(np.sign(d2n[i] - s.d2[r, p, i]))
-            if s.fail[r, p, i] != 0:
-                rew = -rules.L
-            elif s.arrived[r, p, i]:
-                rew = rules.L
-            else:
-                gs = g if rules.gradient_new else s.g[r, p, i]
-                b = 1.5 if gs < 0 else 1.0
-                close = 0.0
-                if d2n[i] < world.no_neighbour:
-                    close = 1.0 - math.sqrt(d2n[i]) / geo.diagonal_cm
-                rew = -(b * rules.k * close + rules.c)
+            close = 0.0
+            if d2n[i] < world.no_neighbour:
+                close = 1.0 - math.sqrt(d2n[i]) / geo.diagonal_cm
+            # a decision is one step of length 1 (per_cm acts as per_step)
+            rew = step_reward(rules, s.fail[r, p, i] != 0, s.arrived[r, p, i], g,
+                              s.g[r, p, i], close, 1.0)
             terminal = any_fail or s.arrived[r, p, i]
             if last and not terminal and rules.truncation_fail:
                 rew = -rules.L
