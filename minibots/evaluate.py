@@ -217,7 +217,7 @@ def evaluate_run(run: LoadedRun, episodes: int, seed: int | None = None,
     """Greedy test of every run of a loaded run directory on ``episodes`` episodes; with
     ``record`` > 0 the same episodes are replayed and the first ``record`` per run kept.
     ``motion`` surrogate / ode tests under that motion model (run.config's robot: and
-    motion: sections; no recording), ``progress(done, total)`` after every decision."""
+    motion: sections; no recording), ``progress(done, total[, note])`` after every decision."""
     from .kernels.learning import STAT_COLUMNS
     from .training.grid import evaluate_tables
     from .world import build_rules, build_world_for
@@ -591,7 +591,8 @@ def run_tests(run_dirs: list[Path], episodes: int = 1000, seed: int | None = Non
         run = load_run(d)
         run.config = motion_config(run.config, overrides)
         note = None if progress is None else (
-            lambda done, total, k=k: progress(k * total + done, len(run_dirs) * total))
+            lambda done, total, *note, k=k: progress(k * total + done, len(run_dirs) * total,
+                                                     *note))
         result = evaluate_run(run, episodes, seed, record, motion, note)
         result.run.q = None  # the tables are no longer needed
         results.append(result)

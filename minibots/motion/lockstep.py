@@ -321,8 +321,8 @@ def evaluate_motion(q: np.ndarray, config: Config, model: str, episodes: int,
     """Greedy test of every run's tables on ``episodes`` episodes under a physical motion
     model; ``rng`` (runs, 4) are the runs' test streams (advanced), ``noise_seed`` seeds
     the robots' speed-noise streams. Up to EVAL_SLOTS episodes of every run are played at
-    once (results depend on that constant, not on threads). progress(done, total) after
-    every decision; a
+    once (results depend on that constant, not on threads). progress(done, total, note)
+    after every decision (the note counts them: an episode ends only after many); a
     ``recorder`` keeps the paths of its first episodes (the surrogate then runs unfused,
     with the same results)."""
     from ..world import build_rules, build_world_for
@@ -336,12 +336,14 @@ def evaluate_motion(q: np.ndarray, config: Config, model: str, episodes: int,
     mover = make_mover(config, model, shape, noise_seed)
     stats = np.zeros((runs, len(MOTION_STAT_COLUMNS)))
     counters = np.zeros((runs, 3), np.int64)
-    done = [0]
+    done = [0, 0]   # episodes ended, decisions played
+    step = "joint step" if config.motion.action == "cell" else "decision"
 
     def note(ended):
         done[0] += ended
+        done[1] += 1
         if progress is not None:
-            progress(done[0], runs * episodes)
+            progress(done[0], runs * episodes, f"{step} {done[1]:,}")
     play(q, rng, world, rules, geometry(config), mover, slots, episodes, False, counters,
          stats, checks_per_decision(config), note, recorder)
     return stats_rows(stats)
