@@ -39,10 +39,11 @@ for s in "${SCENARIOS[@]}"; do
     --set "robot.solver.dt_s=${ODE_DT:-2.5e-5}" --record 2 --overwrite \
     --out "$OUT/ode_$s.csv" > /dev/null
   for m in grid surrogate ode; do
-    "$MB" plot trajectories "$run" --motion "$m" --episodes 2 \
+    n=2; [ "$m" = ode ] && [ "${ODE_EPISODES:-5}" -lt 2 ] && n=1
+    "$MB" plot trajectories "$run" --motion "$m" --episodes "$n" \
       --out "$OUT/trajectories_${s}_$m.png" > /dev/null
   done
   [ "$s" = f ] && "$MB" plot animate "$run" --motion ode --episode first-success \
     --out "$OUT/scenario_f_ode.gif" > /dev/null || true
 done
-"${PYTHON:-.venv/bin/python}" experiments/transfer_table.py "$OUT"
+"${PYTHON:-.venv/bin/python}" experiments/transfer_table.py "$OUT" --readme
