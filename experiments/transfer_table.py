@@ -1,6 +1,6 @@
 """transfer.md: Table 2 under the robot's dynamics from physics_transfer.sh's CSVs.
 
-    python experiments/transfer_table.py OUT_DIR
+    python experiments/transfer_table.py OUT_DIR [--readme]   # --readme: README's summary too
 
 For every scenario with grid_<s>.csv, surrogate_<s>.csv and ode_<s>.csv in OUT_DIR: success,
 no failure, path, time to goal, joint steps and failure causes side by side. The grid
@@ -64,7 +64,30 @@ def reproduced(scenario: str, grid: dict) -> str:
     return "yes" if same else f"NO (committed {mean:.2f} %, {path:.3f} cm)"
 
 
-def main(out: Path) -> None:
+README = Path(__file__).resolve().parent.parent / "README.md"
+BEGIN, END = "<!-- transfer (experiments/results/physics_transfer/transfer.md) -->\n", \
+    "<!-- /transfer -->"
+
+
+def readme_table(rows: dict) -> str:
+    """The README's summary: success per model, and the ode episodes' in-move failures."""
+    lines = ["| scenario | success (%) grid | surrogate | ode | failed in the move under ode "
+             "(% of episodes): collision / zone / stalled |", "|---|---|---|---|---|"]
+    for s, r in rows.items():
+        o = r["ode"]
+        lines.append(f"| {s} | {pm(r['grid'], 'success_rate')} | "
+                     f"{pm(r['surrogate'], 'success_rate')} | {pm(o, 'success_rate')} | "
+                     + " / ".join(pm(o, f"{c}_rate") for c in MOVE_CAUSES) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_readme(rows: dict) -> None:
+    doc = README.read_text()
+    head, rest = doc.split(BEGIN)
+    README.write_text(head + BEGIN + readme_table(rows) + END + rest.split(END, 1)[1])
+
+
+def main(out: Path, readme: bool = False) -> None:
     rows = {}
     for path in sorted(out.glob("ode_*.csv")):
         s = path.stem.split("_", 1)[1]
@@ -98,7 +121,9 @@ def main(out: Path) -> None:
     text = HEADER + "\n".join(lines) + "\n" + HOLD_NOTE
     (out / "transfer.md").write_text(text)
     print(text)
+    if readme:
+        write_readme(rows)
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]))
+    main(Path(sys.argv[1]), "--readme" in sys.argv[2:])
