@@ -18,14 +18,14 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..kernels.grid import (COLLISION, IN_ZONE, OFF_BOARD, SQRT2, STEP_LIMIT, ZONE,
+from ..kernels.grid import (COLLISION, IN_ZONE, OFF_BOARD, SQRT2, ZONE,
                             encode_state, joint_step)
 from ..kernels.learning import update
 from ..kernels.options import INLINE_JIT, JIT, PARALLEL_JIT
 from ..physics.dynamics import advance_robot
 from ..physics.layout import C_CHI
 from ..rules import COLLISION_IN_MOVE, STALLED, ZONE_IN_MOVE
-from .kernels import finish, nearest_d2, nearest_point
+from .kernels import close_step, nearest_d2, nearest_point
 
 
 @njit(**JIT)
@@ -213,15 +213,9 @@ def end_move_run(q, world, rules, rng, s, r, learn, counters, stats, grid_fail, 
             if arrived[i]:
                 parked[i] = True
             n_parked += parked[i]
-        s.t[r, p] += 1
         s.clock_s[r, p] += s.step_s[r, p]
-        success = n_parked == n and not any_fail
-        if not (any_fail or success or last):
-            continue
-        if last and not (any_fail or success):
-            s.flags[r, p] |= STEP_LIMIT
-        finish(s, r, p, success, counters, stats)
-        ended += 1
+        ended += close_step(s, r, p, any_fail, n_parked == n and not any_fail, last,
+                            counters, stats)
     return ended
 
 

@@ -375,15 +375,21 @@ def end_run(q, world, rules, geo, rng, s, r, learn, counters, stats):
             if s.arrived[r, p, i]:
                 parked[i] = True
             n_parked += parked[i]
-        s.t[r, p] += 1
-        success = n_parked == n
-        if not (any_fail or success or last):
-            continue
-        if last and not (any_fail or success):
-            s.flags[r, p] |= STEP_LIMIT
-        finish(s, r, p, success, counters, stats)
-        ended += 1
+        ended += close_step(s, r, p, any_fail, n_parked == n, last, counters, stats)
     return ended
+
+
+@njit(**INLINE_JIT)
+def close_step(s, r, p, any_fail, success, last, counters, stats):
+    """Count the step just scored and close slot (r, p)'s episode if it failed, succeeded
+    or reached the step limit (then flagged STEP_LIMIT); 1 if it ended, else 0."""
+    s.t[r, p] += 1
+    if not (any_fail or success or last):
+        return 0
+    if last and not (any_fail or success):
+        s.flags[r, p] |= STEP_LIMIT
+    finish(s, r, p, success, counters, stats)
+    return 1
 
 
 @njit(**JIT)
