@@ -301,3 +301,14 @@ def test_cli_calibrate_cell_moves_and_evaluate_under_them(tmp_path):
                       *sets(["robot.solver.dt_s=1e-4", f"motion.calibration={cal}"]))
     assert done.exit_code == 2
     assert "calibrated with motion.move_timeout_s = 20.0, the config has 60.0" in done.stderr
+
+
+@pytest.mark.parametrize("model", ["surrogate", "ode"])
+def test_a_move_off_the_board_fails_off_board_as_on_the_grid(model):
+    """A diagonal from the board's edge outwards: the grid's off_board, seen in the move."""
+    from minibots.rules import OFF_BOARD
+
+    robot = QUIET if model == "ode" else {}
+    game, result = one_step(cell_config(robot=robot, model=model, heading=135), [[0, 5]], [3])
+    assert game.slots.fail[0, 0, 0] == OFF_BOARD and result.terminated[0]
+    assert game.positions()[0][0] < -0.1      # it got past the margin, not all the way

@@ -191,7 +191,8 @@ def move_slot(world, rules, geo, s, moving, table, rng, last, psi, r, p, sx, sy,
                 cy += dy
             else:
                 cx += dx
-            if world.cell[i, cx, cy] == ZONE:
+            if (0 <= cx < world.size and 0 <= cy < world.size   # (a move off the board)
+                    and world.cell[i, cx, cy] == ZONE):
                 f_zone = 0.5
         f_off = min(_crossing(sx[i], tx, geo.board_lo, geo.board_hi),
                     _crossing(sy[i], ty, geo.board_lo, geo.board_hi))
