@@ -12,7 +12,8 @@ sweep (default: every one SOURCE has under experiments/results/paper/):
    the run documents to it. A config key added since the computation started keeps its
    default there, so the results stand; a cell whose stored config means anything else
    is refused;
-3. assemble every cell whose runs are all here, and rewrite sweep.csv.
+3. assemble every cell whose runs are all here (again if its config was re-dumped), and
+   rewrite sweep.csv.
 
 Then commit experiments/results/paper and refresh the README's table
 (experiments/paper_table.py).
@@ -49,8 +50,10 @@ def copy_runs(source: Path, target: Path) -> int:
     return copied
 
 
-def rehash(target: Path, sweep) -> None:
-    """Every cell's config.yaml and its runs' config_sha256 as this checkout writes them."""
+def rehash(target: Path, sweep) -> set[str]:
+    """Every cell's config.yaml and its runs' config_sha256 as this checkout writes them;
+    returns the cells whose config.yaml changed."""
+    changed = set()
     for cell in sweep.cells:
         where = sweep_runs.cell_dir(target, cell)
         stored = where / "config.yaml"
@@ -59,13 +62,16 @@ def rehash(target: Path, sweep) -> None:
         if load_config(stored) != cell.config:
             raise SystemExit(f"{stored}: not the config this checkout resolves for "
                              f"{cell.id}; nothing changed for it")
-        stored.write_text(dump_yaml(cell.config))
+        if stored.read_text() != dump_yaml(cell.config):
+            stored.write_text(dump_yaml(cell.config))
+            changed.add(cell.id)
         digest = compact.config_sha256(cell.config)
         for path in sorted((where / "runs").glob("run-*.json")):
             doc = json.loads(path.read_text())
             if doc.get("config_sha256") != digest:
                 doc["config_sha256"] = digest
                 path.write_text(json.dumps(doc, indent=1) + "\n")
+    return changed
 
 
 def collect(source_root: Path, name: str) -> None:
@@ -80,11 +86,12 @@ def collect(source_root: Path, name: str) -> None:
             shutil.copyfile(config, here)
     if (source / "sweep.yaml").exists() and not (target / "sweep.yaml").exists():
         shutil.copyfile(source / "sweep.yaml", target / "sweep.yaml")
-    rehash(target, sweep)
+    changed = rehash(target, sweep)
     assembled = 0
     for cell in sweep.cells:
         docs = sweep_runs.finished_runs(target, cell)
-        if len(docs) == cell.config.train.runs:
+        fresh = cell.id in changed or not sweep_runs.is_complete(target, cell)
+        if len(docs) == cell.config.train.runs and fresh:
             sweep_runs.assemble_cell(target, cell, docs)
             assembled += 1
     if (target / "sweep.yaml").exists():
@@ -92,7 +99,7 @@ def collect(source_root: Path, name: str) -> None:
     done = sum(len(sweep_runs.finished_runs(target, c)) for c in sweep.cells)
     total = sum(c.config.train.runs for c in sweep.cells)
     print(f"{name}: {copied} runs copied, {done} of {total} runs here, "
-          f"{assembled} cells complete")
+          f"{assembled} cells assembled")
 
 
 def main(argv: list[str]) -> None:
