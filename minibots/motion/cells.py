@@ -20,12 +20,11 @@ from numba import njit, prange
 
 from ..kernels.grid import (COLLISION, IN_ZONE, OFF_BOARD, SQRT2, ZONE,
                             encode_state, joint_step)
-from ..kernels.learning import update
 from ..kernels.options import INLINE_JIT, JIT, PARALLEL_JIT
 from ..physics.dynamics import advance_robot
 from ..physics.layout import C_CHI
 from ..rules import COLLISION_IN_MOVE, STALLED, ZONE_IN_MOVE
-from .kernels import close_step, nearest_d2, nearest_point
+from .kernels import close_step, learn_step, nearest_d2, nearest_point
 
 
 @njit(**JIT)
@@ -188,21 +187,11 @@ def end_move_run(q, world, rules, rng, s, r, learn, counters, stats, grid_fail, 
                 continue
             counters[0] += 1
             s.decisions[r, p, i] += 1
-            terminal = any_fail or arrived[i]
-            rew = reward[i]
-            if last and not terminal and rules.truncation_fail:
-                rew = -rules.L
-                terminal = True
             s2 = 0
             if not (any_fail or arrived[i]):
                 s2 = encode_state(world, tx[i], ty[i], d2_new[i], g_new[i])
-            s.reward[r, p, i] = rew
-            if learn:
-                disc = gamma_diagonal if step_len[i] > 1.0 else rules.gamma
-                update(q, rules, i, s.state[r, p, i], s.action[r, p, i], rew, s2, terminal,
-                       disc, rng)
-            s.state[r, p, i] = s2
-            s.g[r, p, i] = g_new[i]
+            learn_step(q, rules, rng, s, r, p, i, reward[i], any_fail or arrived[i], last, s2,
+                       g_new[i], gamma_diagonal if step_len[i] > 1.0 else rules.gamma, learn)
         n_parked = 0
         for i in range(n):
             xi[i] = tx[i]

@@ -355,19 +355,11 @@ def end_run(q, world, rules, geo, rng, s, r, learn, counters, stats):
             # a decision is one step of length 1 (per_cm acts as per_step)
             rew = step_reward(rules, s.fail[r, p, i] != 0, s.arrived[r, p, i], g,
                               s.g[r, p, i], close, 1.0)
-            terminal = any_fail or s.arrived[r, p, i]
-            if last and not terminal and rules.truncation_fail:
-                rew = -rules.L
-                terminal = True
             s2 = 0
             if not (any_fail or s.arrived[r, p, i]):
                 s2 = continuous_state(world, x[i], y[i], d2n[i], g)
-            s.reward[r, p, i] = rew
-            if learn:
-                update(q, rules, i, s.state[r, p, i], s.action[r, p, i], rew, s2,
-                       terminal, rules.gamma, rng)
-            s.state[r, p, i] = s2
-            s.g[r, p, i] = g
+            learn_step(q, rules, rng, s, r, p, i, rew, any_fail or s.arrived[r, p, i], last,
+                       s2, g, rules.gamma, learn)
         n_parked = 0
         for i in range(n):
             s.d2[r, p, i] = d2n[i]
@@ -377,6 +369,21 @@ def end_run(q, world, rules, geo, rng, s, r, learn, counters, stats):
             n_parked += parked[i]
         ended += close_step(s, r, p, any_fail, n_parked == n, last, counters, stats)
     return ended
+
+
+@njit(**INLINE_JIT)
+def learn_step(q, rules, rng, s, r, p, i, rew, terminal, last, s2, g, discount, learn):
+    """A moving robot's scored step: at the step limit under train.truncation fail -L and
+    terminal, then its reward, the Q update (if learn), its new state and gradient sign."""
+    if last and not terminal and rules.truncation_fail:
+        rew = -rules.L
+        terminal = True
+    s.reward[r, p, i] = rew
+    if learn:
+        update(q, rules, i, s.state[r, p, i], s.action[r, p, i], rew, s2, terminal,
+               discount, rng)
+    s.state[r, p, i] = s2
+    s.g[r, p, i] = g
 
 
 @njit(**INLINE_JIT)
