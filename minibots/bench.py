@@ -119,7 +119,7 @@ def run_ode_moves_bench(robots: int, seed: int = 0, dt_s: float = 2.5e-5) -> Ite
     import numpy as np
 
     from .motion import lockstep
-    from .motion.kernels import MOTION_STAT_COLUMNS, begin_decisions, make_slots
+    from .kernels.motion.slots import MOTION_STAT_COLUMNS, begin_decisions, make_slots
     from .physics import layout as L
     from .world import build_rules, build_world_for
 

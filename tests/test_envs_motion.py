@@ -20,7 +20,7 @@ from minibots.envs import MiniBotGymEnv, MiniBotsParallelEnv  # noqa: E402
 from minibots.envs.motion_game import MotionGame  # noqa: E402
 from minibots.envs.render import COLOURS, BACKGROUND, Canvas  # noqa: E402
 from minibots.motion import lockstep  # noqa: E402
-from minibots.motion.kernels import MOTION_STAT_COLUMNS, make_slots  # noqa: E402
+from minibots.kernels.motion.slots import MOTION_STAT_COLUMNS, make_slots  # noqa: E402
 from minibots.world import build_rules, build_world_for  # noqa: E402
 from test_envs import rollout  # noqa: E402  (the grid env tests' seeded rollout)
 

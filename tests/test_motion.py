@@ -13,7 +13,7 @@ from minibots.config import from_dict
 from minibots.errors import ConfigError
 from minibots.kernels.grid import COLLISION
 from minibots.motion import lockstep
-from minibots.motion.kernels import (MOTION_STAT_COLUMNS, begin_decisions, check_decisions,
+from minibots.kernels.motion.slots import (MOTION_STAT_COLUMNS, begin_decisions, check_decisions,
                                      end_decisions, make_slots)
 from minibots.physics import batch as batch_module
 from minibots.world import build_rules, build_world_for
@@ -460,8 +460,9 @@ def test_surrogate_check_skipping_changes_no_event(policy, scenario):
 def test_surrogate_draws_every_rate_set_a_decision_uses():
     """draw_rates predicts the situations each robot can be in during a decision: after
     every decision of random policies the rates hold no set it left undrawn (a set drawn
-    later, by _advance_robot's fallback, would show as one), and the prediction does skip
+    later, by advance_body's fallback, would show as one), and the prediction does skip
     sets (translation while a long turn lasts, the turns while driving straight)."""
+    from minibots.kernels.motion import surrogate_kinematics as kin
     from minibots.motion import surrogate
 
     cfg = from_dict({"scenario": "f", "motion": {"action": "hold",
@@ -477,14 +478,14 @@ def test_surrogate_draws_every_rate_set_a_decision_uses():
 
         def decide(self, world, rules, geo, slots, checks):
             predicted = self.rates.copy()
-            surrogate.draw_decision(self.params, self.rng.copy(), self.active, predicted,
+            kin.draw_decision(self.params, self.rng.copy(), self.active, predicted,
                                     self.chi, self.psi, self.mode, self.lo, self.hi,
                                     self.reverse, self.decision_s)
             moving = self.active.copy()
             super().decide(world, rules, geo, slots, checks)
-            undrawn = np.isnan(predicted[moving, :surrogate.SPEED_BOUND:3])
+            undrawn = np.isnan(predicted[moving, :kin.SPEED_BOUND:3])
             np.testing.assert_array_equal(
-                np.isnan(self.rates[moving, :surrogate.SPEED_BOUND:3]), undrawn)
+                np.isnan(self.rates[moving, :kin.SPEED_BOUND:3]), undrawn)
             seen["decisions"] += int(moving.sum())
             seen["skipped"] += undrawn.sum(axis=0)
 

@@ -439,25 +439,20 @@ def test_bad_robot_parameters_are_named(override, fragments):
         assert fragment in message, (fragment, message)
 
 
-def test_physics_kernels_are_cached_under_a_key_of_their_sources():
-    from minibots.physics import dynamics, jit
+def test_physics_kernels_are_cached_with_the_other_kernels():
+    """The physics kernels live in minibots.kernels and share its source-keyed cache."""
+    from minibots import kernels
+    from minibots.kernels.physics import dynamics
 
-    names = {p.name for p in jit.KERNEL_SOURCES}
-    assert {"dynamics.py", "layout.py", "rng.py", "options.py"} <= names
-    text = (jit._HERE / "dynamics.py").read_text()
-    imported = {line.split()[1].split(".")[-1] for line in text.splitlines()
-                if line.startswith("from ..kernels.")}
-    assert imported <= {p.stem for p in jit.KERNEL_SOURCES if p.parent.name == "kernels"}
-    assert jit.source_key() in jit.CACHE_DIR.name
     RobotBatch(robot(), 1).advance(1)
-    assert any(jit.CACHE_DIR.rglob("dynamics.advance_robot-*.nbi"))
+    assert any(kernels.CACHE_DIR.rglob("dynamics.advance_robot-*.nbi"))
     assert dynamics.advance_serial.stats.cache_hits or dynamics.advance_serial.stats.cache_misses
 
 
 def test_small_angle_cos_sin_series_are_exact_to_rounding():
     """The series of every tier (|delta| < 1e-3, 0.05, 0.2) and the libm fallback agree
     with math.cos / math.sin to within an ulp, sinc = sin / delta included."""
-    from minibots.physics.dynamics import cos_sin, cos_sinc
+    from minibots.kernels.physics.angles import cos_sin, cos_sinc
 
     for delta in np.concatenate([np.linspace(-0.3, 0.3, 20_001), [1e-300, -2e-9, 0.7]]):
         c, s = cos_sin(delta)

@@ -25,7 +25,7 @@ from ..errors import ConfigError
 from ..kernels.grid import N_ACTIONS
 from ..motion import lockstep
 from ..kernels.grid import encode_state
-from ..motion.kernels import (MOTION_STAT_COLUMNS, begin_decisions, d2_index, make_slots,
+from ..kernels.motion.slots import (MOTION_STAT_COLUMNS, begin_decisions, d2_index, make_slots,
                               nearest_point)
 from ..world import build_rules, build_world_for
 from .game import StepResult, check_actions, check_starts, step_result

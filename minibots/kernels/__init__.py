@@ -1,13 +1,18 @@
-"""Numba kernels: arrays and scalars in, arrays out; no Python objects in hot loops.
+"""Numba kernels, all of them: arrays and scalars in, arrays out; no Python objects in hot
+loops.
+
+    options.py, rng.py, intrinsics.py   numba flags, the generator, LLVM intrinsics
+    grid.py, learning.py, game.py       the grid MDP, Q-learning over runs, one game
+    recorder.py                         greedy test episodes recorded for the figures
+    physics/                            the robot's integration (physics.md 2-7)
+    motion/                             the rules on continuous poses: held decisions,
+                                        cell moves, the two surrogates
 
 Compiled kernels are cached on disk in a folder keyed by a hash of the sources they are
-compiled from: this package and every other numba source of minibots (the recorder and
-motion kernels, which inline these and share the folder, and the physics kernels, cached
-apart by ``physics.jit``), so the key that stamps checkpoints covers every kernel a
-training runs.
-Numba checks only the caller's own file when it reuses a cached kernel, so a change to a
-callee module (grid.py under learning.py, motion/kernels.py under motion/surrogate.py)
-would otherwise run stale code.
+compiled from: every file of this package and the numba-free modules of constants they fold
+in (FOLDED_CONSTANTS). Numba checks only the caller's own file when it reuses a cached
+kernel, so a change to a callee module would otherwise run stale code. The same key stamps
+checkpoints: resuming needs the same kernels.
 """
 
 import hashlib
@@ -17,27 +22,23 @@ from pathlib import Path
 import numba
 
 _HERE = Path(__file__).resolve().parent
+_PACKAGE = _HERE.parent
 
-
-# The numba sources outside this package (tests/test_cache_key.py checks the list): the
-# rules' constants the kernels fold in, the recorder's and the motion models' kernels
-# with the move calibration's layout they fold in (cached in this folder) and the physics
-# kernels with what they fold in (cached apart, physics.jit).
-_OTHER_SOURCES = ("rules.py", "trajectories.py", "motion/kernels.py", "motion/surrogate.py",
-                  "motion/cells.py", "motion/move_surrogate.py", "motion/move_calibration.py",
-                  "physics/jit.py", "physics/layout.py", "physics/dynamics.py")
+# Numba-free modules whose constants the kernels fold in (tests/test_cache_key.py checks
+# that the kernels import nothing else from outside this package).
+FOLDED_CONSTANTS = ("rules.py", "physics/layout.py", "motion/move_calibration.py")
 
 
 def _source_key() -> str:
     digest = hashlib.sha256()
-    paths = [f"kernels/{p.name}" for p in sorted(_HERE.glob("*.py"))] + list(_OTHER_SOURCES)
-    for name in paths:
-        digest.update(name.encode())
-        digest.update((_HERE.parent / name).read_bytes())
+    paths = sorted(_HERE.rglob("*.py")) + [_PACKAGE / name for name in FOLDED_CONSTANTS]
+    for path in paths:
+        digest.update(path.relative_to(_PACKAGE).as_posix().encode())
+        digest.update(path.read_bytes())
     return digest.hexdigest()[:12]
 
 
-SOURCE_KEY = _source_key()   # also stamps checkpoints: resuming needs the same kernels
+SOURCE_KEY = _source_key()
 _BASE = Path(os.environ.get("NUMBA_CACHE_DIR") or _HERE / "__pycache__")
 CACHE_DIR = _BASE / f"minibots-{SOURCE_KEY}"
 numba.config.CACHE_DIR = str(CACHE_DIR)

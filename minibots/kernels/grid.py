@@ -157,17 +157,24 @@ def shuffle_order(rng, order):
 
 
 @njit(**INLINE_JIT)
-def _place(world, i, px, py):
-    """Failure flags and arrival of robot i standing at (px, py)."""
-    size = world.size
-    if px < 0 or py < 0 or px >= size or py >= size:
-        return OFF_BOARD, False
+def cell_outcome(world, i, px, py):
+    """Failure flags and arrival of robot i on lattice point (px, py) of the board: the
+    zone, another robot's goal, or its own goal."""
     code = world.cell[i, px, py]
     if code == ZONE:
         return IN_ZONE, False
     if code == OTHER_GOAL:
         return ON_OTHER_GOAL, False
     return 0, code == OWN_GOAL
+
+
+@njit(**INLINE_JIT)
+def _place(world, i, px, py):
+    """Failure flags and arrival of robot i standing at (px, py)."""
+    size = world.size
+    if px < 0 or py < 0 or px >= size or py >= size:
+        return OFF_BOARD, False
+    return cell_outcome(world, i, px, py)
 
 
 @njit(**INLINE_JIT)

@@ -37,7 +37,7 @@ def measure(config: Config, samples: int = 32, seed: int = 0,
     from ..kernels.grid import N_ACTIONS
     from ..world import build_rules, build_world_for
     from . import lockstep
-    from .kernels import begin_decisions, make_slots
+    from ..kernels.motion.slots import begin_decisions, make_slots
 
     check_budget(samples)
     cfg = _move_config(config)

@@ -33,8 +33,8 @@ from ..kernels.grid import Rules, World
 from ..physics import layout as L
 from ..physics.batch import RobotBatch
 from ..rules import MOVE_CAUSES
-from .cells import aim, check_moves, end_moves, ode_moves
-from .kernels import (MOTION_STAT_COLUMNS, Geometry, Slots, begin_decisions,
+from ..kernels.motion.cells import aim, check_moves, end_moves, ode_moves
+from ..kernels.motion.slots import (MOTION_STAT_COLUMNS, Geometry, Slots, begin_decisions,
                       check_decisions, end_decisions, make_slots)
 
 PHYSICAL_MODELS = ("surrogate", "ode")

@@ -1,11 +1,10 @@
-"""The vibration-motor mini-robot's physics (shared/spec/physics.md sections 1-7).
+"""The vibration-motor mini-robot's physics (physics.md sections 1-7); its numba kernels
+(the integration loop, the batched kernel) are ``minibots.kernels.physics``.
 
     params.py     typed robot parameters (the config's ``robot:`` section) and their packing
                   into the flat float64 vector the kernels read
     layout.py     row indices of the struct-of-arrays state, command, diagnostic and record
-                  buffers, and of the packed parameters
-    jit.py        the numba decorator of this package (disk cache keyed by the sources)
-    dynamics.py   numba only: one robot's integration loop and the parallel batched kernel
+                  buffers, and of the packed parameters (numba-free: the kernels fold them in)
     batch.py      RobotBatch: preallocated buffers for N robots and ``advance(steps)``
     reference.py  the slow, obvious plain-Python twin of one step (tests, benchmark ratio)
     oracles.py    the reduced 1-DOF stick-slip models of section 2.9

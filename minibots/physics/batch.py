@@ -118,7 +118,7 @@ class RobotBatch:
         (n,): robot r goes to column rec_cols[r] (-1: not recorded). Samples are taken after
         step rec_first (default rec_every) and then every rec_every steps.
         """
-        from .dynamics import advance, advance_serial
+        from ..kernels.physics.dynamics import advance, advance_serial
 
         steps = int(steps)
         if steps < 0:

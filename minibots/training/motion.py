@@ -23,7 +23,7 @@ from .. import seeding
 from ..config import Config
 from ..errors import MinibotsError
 from ..motion import lockstep
-from ..motion.kernels import MOTION_STAT_COLUMNS, make_slots
+from ..kernels.motion.slots import MOTION_STAT_COLUMNS, make_slots
 from ..world import build_rules, build_world_for
 from .state import TrainResult
 

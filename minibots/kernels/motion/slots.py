@@ -36,13 +36,12 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ..kernels.grid import (ACTION_DX, ACTION_DY, COLLISION, IN_ZONE, OFF_BOARD, ON_OTHER_GOAL,
-                            OTHER_GOAL, OWN_GOAL, STEP_LIMIT, ZONE, _counts, draw_starts,
-                            encode_state, epsilon_at, step_reward)
-from ..rules import MOVE_CAUSES
-from ..kernels.learning import STAT_COLUMNS, choose_action, tally, update
-from ..kernels.options import INLINE_JIT, JIT
-from ..kernels.rng import uniform
+from ...rules import MOVE_CAUSES
+from ..grid import (ACTION_DX, ACTION_DY, COLLISION, OFF_BOARD, STEP_LIMIT, _counts, cell_outcome,
+                    draw_starts, encode_state, epsilon_at, step_reward)
+from ..learning import STAT_COLUMNS, choose_action, tally, update
+from ..options import INLINE_JIT, JIT
+from ..rng import uniform
 
 # Per-run statistics: learning.STAT_COLUMNS, these sums over successful episodes, then the
 # episodes with each failure only cell moves have (rules.MOVE_CAUSES).
@@ -139,12 +138,7 @@ def place(world, geo, i, xc, yc):
     """Failure flags and arrival of robot i with its centre at (xc, yc) cm."""
     if not (geo.board_lo <= xc <= geo.board_hi and geo.board_lo <= yc <= geo.board_hi):
         return OFF_BOARD, False
-    code = world.cell[i, nearest_point(xc, world.size), nearest_point(yc, world.size)]
-    if code == ZONE:
-        return IN_ZONE, False
-    if code == OTHER_GOAL:
-        return ON_OTHER_GOAL, False
-    return 0, code == OWN_GOAL
+    return cell_outcome(world, i, nearest_point(xc, world.size), nearest_point(yc, world.size))
 
 
 @njit(**INLINE_JIT)

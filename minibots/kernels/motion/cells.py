@@ -18,13 +18,13 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..kernels.grid import (COLLISION, IN_ZONE, OFF_BOARD, SQRT2, ZONE,
+from ..grid import (COLLISION, IN_ZONE, OFF_BOARD, SQRT2, ZONE,
                             encode_state, joint_step)
-from ..kernels.options import INLINE_JIT, JIT, PARALLEL_JIT
+from ..options import INLINE_JIT, JIT, PARALLEL_JIT
 from ..physics.dynamics import advance_robot
-from ..physics.layout import C_CHI
-from ..rules import COLLISION_IN_MOVE, STALLED, ZONE_IN_MOVE
-from .kernels import close_step, learn_step, nearest_d2, nearest_point
+from ...physics.layout import C_CHI
+from ...rules import COLLISION_IN_MOVE, STALLED, ZONE_IN_MOVE
+from .slots import close_step, learn_step, nearest_d2, nearest_point
 
 
 @njit(**JIT)
