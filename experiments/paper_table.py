@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from minibots.report import plus_minus
+
 PAPER = {  # scenario: (double success %, double path cm, single success %, single path cm)
     "a": (100, 10.09, 100, 10.09), "b": (100, 15.59, 99.97, 15.94),
     "c": (99.93, 27.94, 99.87, 28.17), "d": (100, 22.24, 99.99, 24.11),
@@ -21,11 +23,10 @@ PAPER = {  # scenario: (double success %, double path cm, single success %, sing
 ALGORITHMS = {"double": "Double Q", "single": "Single Q"}
 
 
-def _pm(values, scale=1.0, digits=1):
+def _over_runs(values, scale=1.0, digits=1):
+    """Mean ± std of the runs' values ('-' when no run has one)."""
     values = [v * scale for v in values if v is not None]
-    if not values:
-        return "-"
-    return f"{np.mean(values):.{digits}f} ± {np.std(values):.{digits}f}"
+    return plus_minus(np.mean(values), np.std(values), digits) if values else "-"
 
 
 def cell_text(runs_dir: Path, total: int = 20) -> str:
@@ -34,10 +35,10 @@ def cell_text(runs_dir: Path, total: int = 20) -> str:
         return "not run yet"
     test = [d["test"] for d in docs]
     count = f"{len(docs)} runs" if len(docs) == total else f"**{len(docs)} of {total} runs**"
-    return (f"{_pm([t['success_rate'] for t in test], 100)} / "
-            f"{_pm([t['path_length_cm'] for t in test], digits=2)} cm; "
-            f"{_pm([t['no_failure_rate'] for t in test], 100)} / "
-            f"{_pm([t['path_steps'] for t in test], digits=2)} moves ({count})")
+    return (f"{_over_runs([t['success_rate'] for t in test], 100)} / "
+            f"{_over_runs([t['path_length_cm'] for t in test], digits=2)} cm; "
+            f"{_over_runs([t['no_failure_rate'] for t in test], 100)} / "
+            f"{_over_runs([t['path_steps'] for t in test], digits=2)} moves ({count})")
 
 
 README = Path(__file__).resolve().parent.parent / "README.md"

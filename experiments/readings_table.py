@@ -7,6 +7,8 @@ import sys
 
 import pandas as pd
 
+from minibots.report import plus_minus
+
 SHOWN = [("success_rate", "success (%)"), ("no_failure_rate", "no failure (%)"),
          ("path_length", "path (cm)"), ("path_steps", "path (moves)")]
 LABELS = {"double": "Double Q", "single": "Single Q"}
@@ -29,11 +31,8 @@ def main(path: str) -> None:
         for algorithm in LABELS:
             row = group[group["algorithm"] == algorithm]
             for column, _ in SHOWN:
-                if row.empty or pd.isna(row[f"{column}_mean"].iloc[0]):
-                    line.append("-")
-                else:
-                    line.append(f"{row[f'{column}_mean'].iloc[0]:.1f} ± "
-                                f"{row[f'{column}_std'].iloc[0]:.1f}")
+                line.append("-" if row.empty else plus_minus(
+                    row[f"{column}_mean"].iloc[0], row[f"{column}_std"].iloc[0]))
         print("| " + " | ".join(line) + " |")
 
 

@@ -16,10 +16,13 @@ import math
 import sys
 from pathlib import Path
 
+from minibots.report import plus_minus
+from minibots.rules import MOVE_CAUSES as MOVE_CAUSE_BITS
+from minibots.rules import REPORTED_CAUSES as CAUSES
+
 PAPER = Path(__file__).parent / "results" / "paper" / "table2" / "cells"
 MODELS = ("grid", "surrogate", "ode")
-CAUSES = ("collision", "zone", "off_board", "other_goal", "step_limit")
-MOVE_CAUSES = ("collision_in_move", "zone_in_move", "stalled")
+MOVE_CAUSES = tuple(name for name, _ in MOVE_CAUSE_BITS)
 
 
 HEADER = """# Table 2 under the robot's dynamics (cell moves)
@@ -45,9 +48,7 @@ decisions and the grid policy meets another problem.
 
 def pm(row: dict, key: str, digits: int = 1) -> str:
     m, s = row.get(f"{key}_mean", ""), row.get(f"{key}_std", "")
-    if m in ("", "nan") or math.isnan(float(m)):
-        return "-"
-    return f"{float(m):.{digits}f} ± {float(s):.{digits}f}"
+    return "-" if m in ("", "nan") else plus_minus(float(m), float(s), digits)
 
 
 def reproduced(scenario: str, grid: dict) -> str:

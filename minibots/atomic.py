@@ -43,6 +43,17 @@ def check_writable(path: Path) -> None:
         raise MinibotsError(f"cannot write {path}: {ancestor} is not writable")
 
 
+def check_output(path: Path, option: str, overwrite: bool) -> None:
+    """A file path that can be written: not a directory, not an existing file unless
+    overwrite, below a writable directory (missing parents are created when writing)."""
+    path = Path(path)
+    if path.is_dir():
+        raise MinibotsError(f"{option} {path} is a directory; expected a file name")
+    if path.exists() and not overwrite:
+        raise MinibotsError(f"{option} {path} exists; pass --overwrite to replace it")
+    check_writable(path)
+
+
 def check_not_working_dir(path: Path) -> None:
     """Refuse to replace the working directory or one of its parents: it cannot be renamed
     away from under the running process."""

@@ -1,6 +1,6 @@
 """Typed configuration: dataclasses with one documented default per key, YAML loading,
 dotted ``--set`` overrides and validation that names the key, the value and what was
-expected.
+expected (per key in ``minibots.config_check``, across keys here).
 
 Precedence: dataclass defaults < the YAML file < ``--set KEY=VALUE`` overrides.
 """
@@ -8,23 +8,22 @@ Precedence: dataclass defaults < the YAML file < ``--set KEY=VALUE`` overrides.
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
-import types
 import typing
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal, get_args, get_origin
+from typing import Any, Literal
 
 import yaml
 
+from .config_check import from_mapping
 from .errors import ConfigError
 from .physics.params import Robot
 
 
 def _doc(text: str, check: str | None = None, **kw):
-    """A dataclass field with a docstring and an optional constraint name."""
+    """A dataclass field with a docstring and an optional constraint (config_check.CHECKS)."""
     return field(metadata={"doc": text, "check": check}, **kw)
 
 
@@ -329,7 +328,7 @@ def from_dict(data: dict) -> Config:
     data = dict(data)
     if "scenario" in data:
         data["scenario"] = _scenario_mapping(data["scenario"])
-    return _build(Config, data, "")
+    return from_mapping(Config, data)
 
 
 def to_dict(config: Any) -> dict:
@@ -356,87 +355,6 @@ def _scenario_mapping(value: Any) -> Any:
             raise ConfigError(f"scenario: an inline scenario needs {', '.join(INLINE_REQUIRED)}; "
                               f"missing {', '.join(missing)}")
     return value
-
-
-def _build(cls, data: Any, prefix: str):
-    """Recursively check a mapping against dataclass ``cls``."""
-    where = prefix.rstrip(".") or "the config"
-    if not isinstance(data, dict):
-        raise ConfigError(f"{where} = {data!r}: expected a mapping of keys")
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    for key in data:
-        if key not in fields:
-            hint = difflib.get_close_matches(str(key), list(fields), n=1)
-            also = f" (did you mean {prefix}{hint[0]}?)" if hint else ""
-            raise ConfigError(f"unknown key {prefix}{key}{also}; known keys under {where}: "
-                              f"{', '.join(fields)}")
-    hints = typing.get_type_hints(cls)
-    kwargs = {}
-    for name, f in fields.items():
-        if name not in data:
-            continue
-        kind, key = hints[name], prefix + name
-        if dataclasses.is_dataclass(kind):
-            kwargs[name] = _build(kind, data[name], key + ".")
-        else:
-            kwargs[name] = _coerce(key, data[name], kind, f.metadata.get("check"))
-    return cls(**kwargs)
-
-
-_CHECKS = {
-    "positive": (lambda v: v > 0, "> 0"),
-    "non_negative": (lambda v: v >= 0, ">= 0"),
-    "probability": (lambda v: 0 <= v <= 1, "in [0, 1]"),
-}
-
-
-def _coerce(key: str, value: Any, kind: Any, check: str | None) -> Any:
-    """Check one leaf value against its annotated type and constraint."""
-    if get_origin(kind) is Literal:
-        choices = get_args(kind)
-        if value not in choices:
-            raise ConfigError(f"{key} = {value!r}: expected one of {', '.join(choices)}")
-        return value
-    if get_origin(kind) in (types.UnionType, typing.Union):  # X | None
-        if value is None:
-            return None
-        kind = next(a for a in get_args(kind) if a is not type(None))
-    if kind is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(f"{key} = {value!r}: expected true or false")
-        return value
-    if kind is str:
-        if not isinstance(value, str):
-            raise ConfigError(f"{key} = {value!r}: expected a string")
-        return value
-    if kind in (int, float):
-        number = _number(value, integer=kind is int)
-        noun = "an integer" if kind is int else "a number"
-        bound = _CHECKS[check][1] if check else ""
-        if number is None:
-            raise ConfigError(f"{key} = {value!r}: expected {noun} {bound}".rstrip())
-        if check and not _CHECKS[check][0](number):
-            raise ConfigError(f"{key} = {value!r}: expected {noun} {bound}")
-        return number
-    return value  # free-form scenario data, checked by minibots.world
-
-
-def _number(value: Any, integer: bool) -> int | float | None:
-    """A number from YAML data; also accepts '1e6'-style strings (YAML 1.1 reads them as text)."""
-    if isinstance(value, bool):
-        return None
-    if isinstance(value, str):
-        try:
-            value = float(value)
-        except ValueError:
-            return None
-    if not isinstance(value, (int, float)) or not math.isfinite(value):
-        return None
-    if integer:
-        if isinstance(value, float) and not value.is_integer():
-            return None
-        return int(value)
-    return float(value)
 
 
 def documented_defaults() -> str:

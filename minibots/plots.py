@@ -15,15 +15,15 @@ from __future__ import annotations
 
 import math
 import warnings
-import zipfile
 from pathlib import Path
 
 import numpy as np
 
 from .atomic import atomic_file, check_writable
 from .errors import MinibotsError
-from .evaluate import ALGORITHM_LABELS, RECORDING_FILE, RECORDING_VERSION
-from .rundir import load_summary
+from .recording import RECORDING_FILE, is_success, load_recording, recording_file
+from .rundir import existing_run_dir, load_summary
+from .table2 import ALGORITHM_LABELS
 
 DPI = 100
 FORMATS = (".png", ".pdf", ".svg")
@@ -77,35 +77,6 @@ def save(fig, out: Path) -> Path:
     return out
 
 
-def _run_dir(path: Path) -> Path:
-    path = Path(path)
-    if not path.is_dir():
-        raise MinibotsError(f"run directory {path} does not exist" if not path.exists()
-                            else f"run directory {path} is not a directory")
-    return path
-
-
-def load_recording(path: Path, motion: str = "grid") -> dict:
-    """The arrays of DIR/test_episodes.npz (or test_episodes_<motion>.npz), checked."""
-    from .evaluate import recording_file
-
-    file = _run_dir(path) / recording_file(motion)
-    if not file.is_file():
-        how = "" if motion == "grid" else f" --motion {motion} --record 4"
-        raise MinibotsError(f"{file} is missing: run `minibots evaluate --run {path} --out "
-                            f"FILE.csv{how}` first (it records test episodes there)")
-    try:
-        with np.load(file, allow_pickle=False) as data:
-            arrays = {k: data[k] for k in data.files}
-    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
-        raise MinibotsError(f"{file} is corrupt: {exc}") from None
-    version = arrays.get("format_version")
-    if version is None or int(version) != RECORDING_VERSION:
-        raise MinibotsError(f"{file}: format_version {version}, expected {RECORDING_VERSION} "
-                            f"(rerun minibots evaluate)")
-    return arrays
-
-
 def _label(path: Path, scenario: str, algorithm: str) -> str:
     return f"{ALGORITHM_LABELS.get(algorithm, algorithm)}, scenario {scenario} ({path.name})"
 
@@ -143,7 +114,7 @@ def plot_curves(run_dirs: list[Path], out: Path, metrics: str = "strict",
         raise MinibotsError(f"{len(labels)} --label for {len(run_dirs)} run directories")
     check_image_path(out)
     data = []
-    for path in map(_run_dir, run_dirs):
+    for path in map(existing_run_dir, run_dirs):
         doc = load_summary(path)
         data.append((path, doc, _curve(path)))
     fig = _new_figure(CURVES_SIZE)
@@ -205,8 +176,6 @@ def plot_trajectories(run_dir: Path, out: Path, episodes: int = 4, run: int = 0,
     ``episodes`` recorded test episodes of run ``run``; under a physical motion model
     (recorded by ``evaluate --motion``) also the robots as 5 cm discs at ``instants``
     evenly spaced decisions of each episode (Fig 10 style)."""
-    from .evaluate import recording_file
-
     check_image_path(out)
     rec = load_recording(run_dir, motion)
     file = Path(run_dir) / recording_file(motion)
@@ -225,7 +194,7 @@ def plot_trajectories(run_dir: Path, out: Path, episodes: int = 4, run: int = 0,
     wins = 0
     for e in range(episodes):
         length = int(rec["steps"][run, e])
-        wins += rec["flags"][run, e] == 0 and (rec["arrival"][run, e] >= 0).all()
+        wins += is_success(rec, run, e)
         for i in range(robots):
             xs = rec["xs"][run, e, :length + 1, i]
             ys = rec["ys"][run, e, :length + 1, i]

@@ -1,10 +1,13 @@
-"""Plain-text tables of results for the terminal."""
+"""Plain-text tables of results for the terminal, and the one 'mean ± std' format."""
 
 from __future__ import annotations
 
+import math
 
-def _pm(mean, std, scale=1.0, digits=1) -> str:
-    if mean is None:
+
+def plus_minus(mean, std, digits: int = 1, scale: float = 1.0) -> str:
+    """'mean ± std', scaled and rounded to ``digits``; '-' without a mean (None or NaN)."""
+    if mean is None or math.isnan(mean):
         return "-"
     return f"{mean * scale:.{digits}f} ± {std * scale:.{digits}f}"
 
@@ -13,11 +16,13 @@ def result_table(doc: dict) -> str:
     """Mean ± std over runs of the final greedy test in a summary.json document."""
     a = doc["aggregate"]
     rows = [
-        ("success (%)", _pm(a["success_rate_mean"], a["success_rate_std"], 100)),
-        ("no failure (%)", _pm(a["no_failure_rate_mean"], a["no_failure_rate_std"], 100)),
-        ("truncated (%)", _pm(a["truncation_rate_mean"], a["truncation_rate_std"], 100)),
-        ("path (cm)", _pm(a["path_length_cm_mean"], a["path_length_cm_std"], 1, 2)),
-        ("path (moves)", _pm(a["path_steps_mean"], a["path_steps_std"], 1, 2)),
+        ("success (%)", plus_minus(a["success_rate_mean"], a["success_rate_std"], scale=100)),
+        ("no failure (%)", plus_minus(a["no_failure_rate_mean"], a["no_failure_rate_std"],
+                                      scale=100)),
+        ("truncated (%)", plus_minus(a["truncation_rate_mean"], a["truncation_rate_std"],
+                                     scale=100)),
+        ("path (cm)", plus_minus(a["path_length_cm_mean"], a["path_length_cm_std"], 2)),
+        ("path (moves)", plus_minus(a["path_steps_mean"], a["path_steps_std"], 2)),
     ]
     head = (f"scenario {doc['scenario']}, {doc['algorithm']} Q, {len(doc['runs'])} runs x "
             f"{doc['test_episodes']} greedy test episodes after {doc['episodes_done']:,} "

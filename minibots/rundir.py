@@ -280,6 +280,16 @@ def load_checkpoint(out: Path) -> TrainResult:
                        train_seconds=float(saved["train_seconds"]))
 
 
+def existing_run_dir(path: Path) -> Path:
+    """``path`` as a Path, or a MinibotsError if it does not exist or is not a directory."""
+    path = Path(path)
+    if not path.exists():
+        raise MinibotsError(f"run directory {path} does not exist")
+    if not path.is_dir():
+        raise MinibotsError(f"run directory {path} is not a directory")
+    return path
+
+
 def load_summary(run_dir: Path, complete: bool = False) -> dict:
     """DIR/summary.json, checked to be this format (and, if ``complete``, a finished
     training); MinibotsError names the file and what is wrong with it."""

@@ -123,8 +123,10 @@ def record_runs(out: Path, cell: Cell, outcome: RunsResult, keep_tables: bool) -
 def assemble_cell(out: Path, cell: Cell, docs: dict[int, dict]) -> dict:
     """Build a complete cell's run directory from its runs' compact results, then its
     row.json; returns the row."""
-    from .evaluate import Evaluation, LoadedRun, master_test_seed, table_row, write_recording
+    from .evaluate import Evaluation, LoadedRun, master_test_seed
+    from .recording import write_recording
     from .rundir import load_summary, write_run
+    from .table2 import table_row
     from .training import TrainResult
 
     where = cell_dir(out, cell)
@@ -157,7 +159,7 @@ def assemble_cell(out: Path, cell: Cell, docs: dict[int, dict]) -> dict:
 
 def write_table(out: Path, sweep: Sweep) -> list[dict]:
     """(Re)write DIR/sweep.csv from the complete cells, in sweep order."""
-    from .evaluate import TABLE_COLUMNS, csv_text
+    from .table2 import TABLE_COLUMNS, csv_text
 
     rows = [json.loads((cell_dir(out, c) / "row.json").read_text())
             for c in sweep.cells if is_complete(out, c)]

@@ -12,9 +12,14 @@ import pytest
 from typer.testing import CliRunner
 
 from conftest import invoke_cli, run_cli, sets, write_yaml
-from minibots import animate as an
+from minibots.animation import END_HOLD_S, FPS, FRAME_NAME
+from minibots.animation.episode import episode_states, load_episode, outcome, select_episode
+from minibots.animation.scene import ANIMATION_SIZE, FAILURE_COLOUR, SUCCESS_COLOUR, frames_for
 from minibots import evaluate as ev
 from minibots.cli import app
+from minibots.plots import DPI, robot_colour
+from minibots.recording import RECORDING_FILE, write_recording
+from minibots.rules import distance_class
 from test_evaluate import FIXED_STARTS, diagonal_first, make_run, off_board
 
 pytestmark = pytest.mark.cli
@@ -22,7 +27,7 @@ pytestmark = pytest.mark.cli
 # A tiny budget that still solves scenario a (about a second of training).
 SOLVING = ["train.episodes=20000", "train.runs=2", "train.epsilon.every=4",
            "eval.episodes=50", "eval.curve_points=2"]
-PIXELS = (round(an.ANIMATION_SIZE[0] * an.DPI), round(an.ANIMATION_SIZE[1] * an.DPI))
+PIXELS = (round(ANIMATION_SIZE[0] * DPI), round(ANIMATION_SIZE[1] * DPI))
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +43,7 @@ def runs(tmp_path_factory):
                       base / "table.csv")
     assert done.exit_code == 0, done.output
     known = make_run(base / "known", [diagonal_first, off_board], starts=FIXED_STARTS)
-    ev.write_recording(ev.evaluate([known], 2, None, 2)[0])
+    write_recording(ev.evaluate([known], 2, None, 2)[0])
     return {"trained": trained, "known": known}
 
 
@@ -78,10 +83,10 @@ def test_gif_has_a_frame_per_step_of_the_expected_size(runs, tmp_path):
     assert all(not np.array_equal(a, b) for a, b in zip(frames, frames[1:]))
     assert not np.array_equal(frames[0], frames[-1])
     assert durations[:-1] == [200] * steps               # 5 fps
-    assert durations[-1] == 200 * round(an.END_HOLD_S * an.FPS)   # the end is held
+    assert durations[-1] == 200 * round(END_HOLD_S * FPS)   # the end is held
     assert out.stat().st_size < 40_000 * (steps + 1)     # small: shared palette
     for i in range(4):                                   # every robot's colour is drawn
-        assert colour_pixels(frames[-1], an.robot_colour(i)) > 200, f"robot {i + 1}"
+        assert colour_pixels(frames[-1], robot_colour(i)) > 200, f"robot {i + 1}"
     assert not [p for p in out.parent.iterdir() if p.name.startswith(".")]
 
 
@@ -98,23 +103,23 @@ def test_failed_episode_ends_on_its_failure(runs, tmp_path):
     assert len(good) == 11 and len(failed) == 3 and durations[0] == 100
     assert not np.array_equal(good[-1], failed[-1])
     # The outcome banner: green on a success, red on the failure; not before the end.
-    green, red = an.SUCCESS_COLOUR, an.FAILURE_COLOUR
+    green, red = SUCCESS_COLOUR, FAILURE_COLOUR
     assert colour_pixels(good[-1], green) > colour_pixels(good[-2], green) + 3000
     assert colour_pixels(failed[-1], red) > colour_pixels(failed[-2], red) + 3000
     assert colour_pixels(failed[-1], green) < 500 < colour_pixels(good[-1], green)
-    episode, _ = an.load_episode(runs["known"], 1, 0)
+    episode, _ = load_episode(runs["known"], 1, 0)
     assert not episode.success and episode.robot_causes == [[], [], ["off_board"], []]
     assert episode.failed(2).tolist() == [False, False, True, False]
     assert episode.xs[-1, 2] == 31                       # just off the 30 cm board
     rec = episode.rec
-    assert an.select_episode(rec, 0, "first-failure") == (
+    assert select_episode(rec, 0, "first-failure") == (
         1, 0, "no failed episode among the 2 recorded of run 0; showing run 1, episode 0")
-    assert an.select_episode(rec, 1, "first-success") == (
+    assert select_episode(rec, 1, "first-success") == (
         0, 0, "no successful episode among the 2 recorded of run 1; showing run 0, episode 0")
-    assert an.select_episode(rec, 1, "first-failure") == (1, 0, "")
-    assert an.select_episode(rec, 1, "1") == (1, 1, "")
+    assert select_episode(rec, 1, "first-failure") == (1, 0, "")
+    assert select_episode(rec, 1, "1") == (1, 1, "")
     rec = {**rec, "flags": rec["flags"][:1], "steps": rec["steps"][:1]}   # run 0 alone
-    assert an.select_episode(rec, 0, "first-failure") == (
+    assert select_episode(rec, 0, "first-failure") == (
         0, 0, "no failed episode among the 2 recorded of any run; showing run 0, episode 0")
     result = invoke(runs["known"], "--run", 1, "--episode", "first-success", "--out", ok)
     assert result.exit_code == 0 and "showing run 0, episode 0" in result.stderr
@@ -128,7 +133,7 @@ def test_frames_writes_one_png_per_frame(runs, tmp_path):
     result = invoke(runs["known"], "--run", 0, "--frames", frames)   # no --out: PNGs only
     assert result.exit_code == 0, result.output
     names = sorted(p.name for p in frames.iterdir())
-    assert names == [an.FRAME_NAME.format(k) for k in range(11)]
+    assert names == [FRAME_NAME.format(k) for k in range(11)]
     first = matplotlib.image.imread(frames / names[0])
     assert first.shape[:2] == (PIXELS[1], PIXELS[0])
     assert not np.array_equal(first, matplotlib.image.imread(frames / names[-1]))
@@ -160,7 +165,7 @@ def test_missing_recording_and_bad_options(runs, tmp_path, monkeypatch):
     proc = run_cli("plot", "animate", trained_only, "--out", out)  # the console script
     assert proc.returncode == 2 and proc.stdout == ""
     assert proc.stderr.startswith("error: ") and len(proc.stderr.splitlines()) == 1
-    assert str(trained_only / ev.RECORDING_FILE) in proc.stderr
+    assert str(trained_only / RECORDING_FILE) in proc.stderr
     assert f"minibots evaluate --run {trained_only}" in proc.stderr
     known = runs["known"]
     assert_error(invoke(known, "--out", out, "--motion", "surrogate"),
@@ -183,7 +188,7 @@ def test_missing_recording_and_bad_options(runs, tmp_path, monkeypatch):
 
 
 def ev_recording(run_dir: Path) -> dict:
-    from minibots.plots import load_recording
+    from minibots.recording import load_recording
 
     return load_recording(run_dir)
 
@@ -195,8 +200,9 @@ def test_states_and_rewards_are_the_kernels(runs):
     from minibots.envs.game import Game
     from minibots.kernels.grid import ACTION_DX, ACTION_DY
     from minibots import world
+    from minibots.animation import episode as animation_episode
 
-    assert an.distance_class is world.distance_class   # one copy of the distance rules
+    assert animation_episode.distance_class is world.distance_class   # one copy of the rules
     heading = {(int(dx), int(dy)): a for a, (dx, dy) in enumerate(zip(ACTION_DX, ACTION_DY))}
     checked = 0
     for run_dir in (runs["trained"], runs["known"]):
@@ -205,7 +211,7 @@ def test_states_and_rewards_are_the_kernels(runs):
         runs_, recorded = rec["steps"].shape
         for r in range(runs_):
             for e in range(recorded):
-                ep, _ = an.load_episode(run_dir, r, e)
+                ep, _ = load_episode(run_dir, r, e)
                 game.reset(np.random.default_rng(0), np.stack([ep.xs[0], ep.ys[0]], 1))
                 for t in range(ep.steps + 1):
                     if t:
@@ -232,13 +238,13 @@ def test_episode_states_without_parked_obstacles():
     xs = np.array([[0, 10], [1, 10], [1, 9], [1, 8]])
     ys = np.zeros_like(xs)
     arrival = np.array([1, -1])
-    d2, g = an.episode_states(xs, ys, arrival, parked_obstacles=False)
+    d2, g = episode_states(xs, ys, arrival, parked_obstacles=False)
     assert d2[:, 1].tolist() == [100, 81, np.inf, np.inf]
     assert g[:, 1].tolist() == [0, -1, 1, 0]
     assert g[:, 0].tolist() == [0, -1, -1, -1]          # kept once parked
-    d2, g = an.episode_states(xs, ys, arrival, parked_obstacles=True)
+    d2, g = episode_states(xs, ys, arrival, parked_obstacles=True)
     assert d2[:, 1].tolist() == [100, 81, 64, 49] and g[:, 1].tolist() == [0, -1, -1, -1]
-    assert an.distance_class(np.array([25, 36, 37, 100, 101, np.inf])).tolist() == [
+    assert distance_class(np.array([25, 36, 37, 100, 101, np.inf])).tolist() == [
         0, 0, 1, 1, 2, 2]
 
 
@@ -272,24 +278,24 @@ def test_surrogate_recording_animates_one_frame_per_decision(surrogate_run, tmp_
     assert result.stdout.startswith(f"run 0, episode 1, {decisions + 1} frames: ")
     images, durations = gif_frames(gif)
     assert len(images) == decisions + 1 and decisions >= 1
-    assert durations[-1] == 200 * round(an.END_HOLD_S * an.FPS)   # the end is held
-    assert sorted(p.name for p in frames.iterdir()) == [an.FRAME_NAME.format(k)
+    assert durations[-1] == 200 * round(END_HOLD_S * FPS)   # the end is held
+    assert sorted(p.name for p in frames.iterdir()) == [FRAME_NAME.format(k)
                                                         for k in range(decisions + 1)]
     for image in (images[0], images[-1]):
         assert image.shape == (PIXELS[1], PIXELS[0], 3)
         assert len(np.unique(image.reshape(-1, 3), axis=0)) > 20       # not blank
         for i in range(4):
-            assert colour_pixels(image, an.robot_colour(i)) > 200, f"robot {i + 1}"
+            assert colour_pixels(image, robot_colour(i)) > 200, f"robot {i + 1}"
     assert not np.array_equal(images[0], images[-1])
-    ep, _ = an.load_episode(surrogate_run, 0, 1, "surrogate")
-    fr = an.frames_for(ep)
+    ep, _ = load_episode(surrogate_run, 0, 1, "surrogate")
+    fr = frames_for(ep)
     assert fr.label[0] == f"decision 0 / {decisions}, 0.0 s"
     assert fr.label[-1] == f"decision {decisions} / {decisions}, {2.0 * decisions:.1f} s"
     assert (fr.x[1:] != np.round(fr.x[1:])).any()                   # continuous centres
     np.testing.assert_array_equal(fr.x, rec["xs"][0, 1, :decisions + 1])
     took = f"{decisions} decisions ({2.0 * decisions:.1f} s)"
-    assert an.outcome(ep) == f"success: every robot parked on its goal in {took}" if (
-        ep.success) else an.outcome(ep).startswith(
+    assert outcome(ep) == f"success: every robot parked on its goal in {took}" if (
+        ep.success) else outcome(ep).startswith(
             f"failed at decision {decisions} ({2.0 * decisions:.1f} s): ")
 
 
@@ -298,7 +304,7 @@ def test_surrogate_states_and_rewards_are_the_kernels(surrogate_run):
     kernels' own; its rewards are the kernels': L on arrival, -L for a failed robot (and
     at the step limit), 0 when parked, else minus the step cost and proximity term."""
     from minibots.config import load_config
-    from minibots.motion.kernels import nearest_d2
+    from minibots.kernels.motion.slots import nearest_d2
     from minibots.world import build_rules, build_world_for
 
     cfg = load_config(surrogate_run / "config.yaml")
@@ -307,7 +313,7 @@ def test_surrogate_states_and_rewards_are_the_kernels(surrogate_run):
     checked = 0
     for r in range(2):
         for e in range(2):
-            ep, _ = an.load_episode(surrogate_run, r, e, "surrogate")
+            ep, _ = load_episode(surrogate_run, r, e, "surrogate")
             for t in range(ep.steps + 1):
                 d2 = np.zeros(ep.robots)
                 nearest_d2(world, rules, ep.xs[t], ep.ys[t], ep.parked(t - 1), d2)
@@ -336,9 +342,9 @@ def test_surrogate_animation_reads_files_only(surrogate_run, tmp_path):
     code = f"""
 import sys
 from pathlib import Path
-from minibots import animate
+from minibots import animation
 t = Path({str(tmp_path)!r})
-animate.animate(Path({str(surrogate_run)!r}), t / "a.gif", motion="surrogate")
+animation.animate(Path({str(surrogate_run)!r}), t / "a.gif", motion="surrogate")
 print(sorted(m for m in sys.modules if m == "numba" or m.startswith("minibots.kernels")))
 """
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -358,6 +364,6 @@ print(sorted(m for m in sys.modules if m == "numba" or m.startswith("minibots.ke
 
 
 def ev_recording_of(run_dir: Path, motion: str) -> dict:
-    from minibots.plots import load_recording
+    from minibots.recording import load_recording
 
     return load_recording(run_dir, motion)

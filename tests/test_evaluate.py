@@ -14,11 +14,13 @@ from typer.testing import CliRunner
 
 from conftest import TINY, invoke_cli, run_cli, sets, write_yaml
 from minibots import evaluate as ev
-from minibots import seeding
+from minibots import seeding, table2
 from minibots.cli import app
 from minibots.config import builtin_scenarios, from_dict
 from minibots.kernels.grid import N_ACTIONS
 from minibots.kernels.learning import STAT_COLUMNS, evaluate_runs
+from minibots.recording import RECORDING_FILE, write_recording
+from minibots.rules import REPORTED_CAUSES
 from minibots.rundir import write_run
 from minibots.training import start_state, train
 from minibots.trajectories import NEIGHBOUR_BINS, record_runs
@@ -106,13 +108,13 @@ def run_rows(run_dir: Path, episodes: int, seed=None, record=0):
 @pytest.mark.fast
 def test_known_policy_with_fixed_starts_gives_exact_numbers(tmp_path):
     run = make_run(tmp_path / "fixed", [diagonal_first], starts=FIXED_STARTS)
-    row = ev.table_row(run_rows(run, 40))
+    row = table2.table_row(run_rows(run, 40))
     # Every robot: 2 diagonal moves then 8 straight ones.
     assert row["success_rate_mean"] == 100.0 and row["no_failure_rate_mean"] == 100.0
     assert row["path_steps_mean"] == 10.0
     assert row["path_length_mean"] == pytest.approx(8 + 2 * SQRT2, abs=1e-12)
     assert row["success_rate_std"] == 0.0 and row["path_length_std"] == 0.0
-    assert all(row[f"{c}_rate_mean"] == 0.0 for c in ev.CAUSES)
+    assert all(row[f"{c}_rate_mean"] == 0.0 for c in REPORTED_CAUSES)
 
 
 @pytest.mark.fast
@@ -120,7 +122,7 @@ def test_known_policy_with_fixed_starts_gives_exact_numbers(tmp_path):
 def test_known_policy_in_scenario_a(tmp_path, algorithm):
     run = make_run(tmp_path / algorithm, [diagonal_first], algorithm)
     evaluation = run_rows(run, 400)
-    row = ev.table_row(evaluation)
+    row = table2.table_row(evaluation)
     assert row["success_rate_mean"] == 100.0 and row["truncation_rate_mean"] == 0.0
     # Robot 1 starts at x in {0, 1, 2} and moves 11 - x times (|y - 15| of them diagonal,
     # |y - 15| uniform on {0, 1, 1, 2, 2}); by symmetry the same for every robot.
@@ -130,13 +132,13 @@ def test_known_policy_in_scenario_a(tmp_path, algorithm):
 
 
 def test_failure_breakdown_of_known_policies(tmp_path):
-    broken = ev.table_row(run_rows(make_run(tmp_path / "off", [off_board]), 30))
+    broken = table2.table_row(run_rows(make_run(tmp_path / "off", [off_board]), 30))
     assert broken["success_rate_mean"] == 0.0 and broken["no_failure_rate_mean"] == 0.0
     assert broken["off_board_rate_mean"] == 100.0
     assert broken["collision_rate_mean"] == broken["zone_rate_mean"] == 0.0
     assert math.isnan(broken["path_length_mean"]) and broken["runs_with_success"] == 0
 
-    looping = ev.table_row(run_rows(make_run(tmp_path / "loop", [oscillate]), 5))
+    looping = table2.table_row(run_rows(make_run(tmp_path / "loop", [oscillate]), 5))
     assert looping["success_rate_mean"] == 0.0
     assert looping["no_failure_rate_mean"] == 100.0  # truncations are not failures...
     assert looping["truncation_rate_mean"] == looping["step_limit_rate_mean"] == 100.0
@@ -154,8 +156,8 @@ def test_aggregate_units_and_population_std():
             {"success_rate": 0.0, "no_failure_rate": 0.0, "truncation_rate": 0.0,
              "path_length_cm": math.nan, "path_steps": math.nan}]
     for row, off in zip(rows, (0.5, 0.5, 1.0)):
-        row.update({f"{c}_rate": 0.0 for c in ev.CAUSES}, off_board_rate=off)
-    agg = ev.aggregate(rows)
+        row.update({f"{c}_rate": 0.0 for c in REPORTED_CAUSES}, off_board_rate=off)
+    agg = table2.aggregate(rows)
     assert agg["success_rate_mean"] == pytest.approx(20.0)          # percent
     assert agg["success_rate_std"] == pytest.approx(math.sqrt(800 / 3))  # not sqrt(800 / 2)
     assert agg["path_length_mean"] == 12.0 and agg["path_length_std"] == 2.0  # cm, ddof 0
@@ -215,18 +217,18 @@ def test_table2_csv_end_to_end_with_known_numbers(tmp_path):
     text = md.read_text()
     assert "| scenario | Single Q success (%) | Single Q path (cm) |" in text
     assert "| a | 50.0 ± 50.0 | 10.83 ± 0.00 |" in text
-    assert (run / ev.RECORDING_FILE).exists()
+    assert (run / RECORDING_FILE).exists()
 
 
 def test_table2_layout_and_paper_metrics(tmp_path):
     good = make_run(tmp_path / "good", [diagonal_first], "double", starts=FIXED_STARTS)
     single = make_run(tmp_path / "single", [diagonal_first, off_board], starts=FIXED_STARTS)
-    rows = [ev.table_row(e) for e in ev.evaluate([single, good], 10)]
-    header, body = ev.table2(rows, "strict")
+    rows = [table2.table_row(e) for e in ev.evaluate([single, good], 10)]
+    header, body = table2.table2(rows, "strict")
     assert header == ["scenario", "Double Q success (%)", "Double Q path (cm)",
                       "Single Q success (%)", "Single Q path (cm)"]
     assert body == [["a", "100.0 ± 0.0", "10.83 ± 0.00", "50.0 ± 50.0", "10.83 ± 0.00"]]
-    header, body = ev.table2(rows, "paper")
+    header, body = table2.table2(rows, "paper")
     assert header[1:3] == ["Double Q no failure (%)", "Double Q path (moves)"]
     assert body[0][1:3] == ["100.0 ± 0.0", "10.00 ± 0.00"]
 
@@ -301,7 +303,7 @@ def test_recorded_paths_and_neighbour_bins_of_a_known_policy(tmp_path):
             want_count[i, min(9, t)] += 12
     np.testing.assert_allclose(rec.neighbour_sum[0], want_sum)
     np.testing.assert_array_equal(rec.neighbour_count[0], want_count)
-    path_file = ev.write_recording(evaluation)
+    path_file = write_recording(evaluation)
     with np.load(path_file) as data:
         assert data["xs"].shape == (1, 3, 201, 4) and int(data["format_version"]) == 1
         assert data["zone"].sum() == 49 and data["starts"].sum() == 4
@@ -444,3 +446,19 @@ def test_every_evaluate_and_plot_option_has_help_text():
         assert cmd.help, name
         for param in cmd.params:
             assert param.help and param.help.strip(), f"{name} {param.name} has no help"
+
+
+def test_motion_line_says_so_when_no_episode_succeeded():
+    """Times and joint steps are over successful episodes: with none, the line says so
+    instead of printing nan; the in-move failure rates are still given."""
+    row = {"scenario": "c", "motion": "ode", "motion_action": "cell",
+           "time_to_goal_s_mean": math.nan, "time_to_goal_s_std": math.nan,
+           "decisions_mean": math.nan, "decisions_std": math.nan,
+           **{f"{key}_mean": 2.5 for key in table2.MOVE_RATES}}
+    line = table2.motion_line(row)
+    assert line.startswith("c on ode (cell moves): no successful episode; failed in the move:")
+    assert "nan" not in line and "stalled 2.5 %" in line
+    row.update(time_to_goal_s_mean=240.0, time_to_goal_s_std=3.0, decisions_mean=10.8,
+               decisions_std=0.5)
+    assert ("c on ode (cell moves): time to goal 240.0 ± 3.0 s, 10.8 ± 0.5 joint steps "
+            "(successful episodes)") in table2.motion_line(row)

@@ -11,8 +11,8 @@ import pytest
 from typer.testing import CliRunner
 
 from conftest import invoke_cli, run_cli, sets, write_yaml
-from minibots import evaluate as ev
 from minibots import plots
+from minibots.recording import RECORDING_FILE, load_recording
 from minibots.cli import app
 
 pytestmark = pytest.mark.cli
@@ -96,7 +96,7 @@ def test_neighbours(runs, tmp_path):
     result = invoke("neighbours", runs["double"], runs["single"], "--out", out)
     assert result.exit_code == 0, result.output
     assert_image(out, (plots.NEIGHBOURS_WIDTH, 2 * plots.NEIGHBOURS_ROW))
-    rec = plots.load_recording(runs["double"])
+    rec = load_recording(runs["double"])
     mean, std = plots.neighbour_bins(rec)
     assert mean.shape == (4, 10) and np.isfinite(mean).all()
     # Robots never stand within a body diameter of each other on a successful path.
@@ -157,9 +157,9 @@ def test_plot_errors_write_nothing(runs, tmp_path):
     for name in ("config.yaml", "summary.json", "curve.csv"):
         (trained_only / name).write_bytes((runs["double"] / name).read_bytes())
     assert_plot_error(invoke("trajectories", trained_only, "--out", out),
-                      str(trained_only / ev.RECORDING_FILE), "minibots evaluate")
+                      str(trained_only / RECORDING_FILE), "minibots evaluate")
     assert_plot_error(invoke("neighbours", runs["double"], trained_only, "--out", out),
-                      ev.RECORDING_FILE)
+                      RECORDING_FILE)
     assert_plot_error(invoke("trajectories", runs["double"], "--episodes", 7, "--out", out),
                       "--episodes", "6 recorded")
     assert_plot_error(invoke("curves", runs["double"], "--out", tmp_path / "x.jpg"),
@@ -170,7 +170,7 @@ def test_plot_errors_write_nothing(runs, tmp_path):
     (broken / "summary.json").write_text('{"format_version": 1}')
     (broken / "curve.csv").write_text("run,episode\n0,1\n")
     assert_plot_error(invoke("curves", broken, "--out", out), "curve.csv", "missing columns")
-    (broken / ev.RECORDING_FILE).write_bytes(b"not an npz")
+    (broken / RECORDING_FILE).write_bytes(b"not an npz")
     assert_plot_error(invoke("trajectories", broken, "--out", out), "corrupt")
     bad_csv = tmp_path / "bad.csv"
     bad_csv.write_text("k,c\n1,2\n")
@@ -194,8 +194,8 @@ plots.plot_curves([d, s], t / "c.png")
 plots.plot_trajectories(d, t / "t.png")
 plots.plot_neighbours([d], t / "n.png")
 plots.plot_sweep(Path({str(sweep)!r}), t / "s.png")
-from minibots import animate
-animate.animate(d, t / "a.gif", frames_dir=t / "a")
+from minibots import animation
+animation.animate(d, t / "a.gif", frames_dir=t / "a")
 print(sorted(m for m in sys.modules if m == "numba" or m.startswith("minibots.kernels")))
 """
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

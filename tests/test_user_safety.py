@@ -251,11 +251,11 @@ def test_training_logs_plain_progress_lines_when_stderr_is_not_a_terminal(tmp_pa
 
 
 def test_progress_lines_come_every_tenth_or_every_30_seconds(capsys, monkeypatch):
-    from minibots import cli
+    from minibots.cli import progress
 
     clock = iter([0.0, 0.0, 10.0, 31.0, 45.0, 50.0, 81.0, 90.0])   # entering, then updates
-    monkeypatch.setattr(cli.time, "monotonic", lambda: next(clock))
-    with cli._Bar("work", False, "items") as update:
+    monkeypatch.setattr(progress.time, "monotonic", lambda: next(clock))
+    with progress.Bar("work", False, "items") as update:
         for done in (1, 2, 3, 4, 120, 121, 130):
             update(done, 1000, "")
     assert capsys.readouterr().err.splitlines() == [
@@ -270,21 +270,23 @@ def test_progress_lines_come_every_tenth_or_every_30_seconds(capsys, monkeypatch
 
 def test_csv_floats_are_rounded_to_the_measurements_precision():
     from minibots import evaluate as ev
+    from minibots import table2
     from minibots.config import from_dict
+    from minibots.rules import REPORTED_CAUSES
 
     run = ev.LoadedRun(path=Path("run"), config=from_dict({"reward": {"c": 0.1}}), q=None,
                        summary={})
     row = {"run": 0, "success_rate": 0.267, "no_failure_rate": 0.1 + 0.2,
            "truncation_rate": 0.033, "path_length_cm": 10.828427124746192,
-           "path_steps": 2 / 3, **{f"{c}_rate": 0.0 for c in ev.CAUSES}}
+           "path_steps": 2 / 3, **{f"{c}_rate": 0.0 for c in REPORTED_CAUSES}}
     evaluation = ev.Evaluation(run=run, seed=1, episodes=1000, rows=[row, row])
-    per_run = ev.csv_text(ev.per_run_rows(evaluation), ev.PER_RUN_COLUMNS)
+    per_run = table2.csv_text(table2.per_run_rows(evaluation), table2.PER_RUN_COLUMNS)
     values = dict(zip(*[line.split(",") for line in per_run.splitlines()[:2]]))
     assert values["success_rate"] == "26.7"                 # not 26.700000000000003
     assert values["no_failure_rate"] == "30.0"
     assert (values["path_length"], values["path_steps"]) == ("10.8284", "0.6667")
     assert values["c"] == "0.1"                             # a config value, as given
-    table = ev.csv_text([ev.table_row(evaluation)])
+    table = table2.csv_text([table2.table_row(evaluation)])
     values = dict(zip(*[line.split(",") for line in table.splitlines()]))
     assert (values["success_rate_mean"], values["success_rate_std"]) == ("26.7", "0.0")
     assert values["path_length_mean"] == "10.8284"
@@ -347,18 +349,19 @@ def test_a_bad_evaluate_option_draws_no_progress_bar(tmp_path, run, args, fragme
 
 def table_rows(*specs) -> list[dict]:
     """Table 2 rows of (scenario, algorithm, train episodes, run directory)."""
-    from minibots import evaluate as ev
+    from minibots import table2
 
-    measures = {f"{stem}_{s}": 50.0 for stem, _ in ev.MEASURES.values() for s in ("mean", "std")}
+    measures = {f"{stem}_{s}": 50.0 for stem, _ in table2.MEASURES.values()
+                for s in ("mean", "std")}
     return [{"scenario": s, "algorithm": a, "train_episodes": n, "run_dir": d, "runs": 2,
              "test_episodes": 10, **measures} for s, a, n, d in specs]
 
 
 def test_rows_of_one_scenario_are_labelled_alike_and_show_their_budgets():
-    from minibots import evaluate as ev
+    from minibots import table2
 
     def labels(rows):
-        return [line[0] for line in ev.table2(rows)[1]]
+        return [line[0] for line in table2.table2(rows)[1]]
 
     # One row per algorithm: the scenario alone, Double and Single Q on one line.
     rows = table_rows(("f", "double", 25_000_000, "runs/fd"), ("f", "single", 5_000_000,
@@ -371,7 +374,7 @@ def test_rows_of_one_scenario_are_labelled_alike_and_show_their_budgets():
     rows = table_rows(("f", "double", 5_000, "runs/one"), ("f", "double", 5_000, "runs/two"),
                       ("f", "single", 5_000, "runs/single"))
     assert labels(rows) == ["f (runs/one)", "f (runs/two)", "f (runs/single)"]
-    header, body = ev.failure_table(rows)
+    header, body = table2.failure_table(rows)
     assert header[3:5] == ["train episodes", "test episodes"]
     assert [line[3] for line in body] == ["5,000"] * 3
 

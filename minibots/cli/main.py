@@ -1,0 +1,47 @@
+"""The Typer app, the one place a MinibotsError becomes the one-line error (exit 2), and
+what several commands share: the --set help text and the --threads setting."""
+
+from __future__ import annotations
+
+import functools
+
+import typer
+
+from ..errors import MinibotsError
+
+app = typer.Typer(
+    help="Collaborative tabular (double) Q-learning for vibration-driven mini-robots.",
+    no_args_is_help=True, add_completion=False, pretty_exceptions_enable=False)
+
+SET_HELP = ("Override a config key, KEY=VALUE with the value parsed as YAML "
+            "(e.g. --set reward.k=5 --set scenario=f). Repeatable.")
+
+
+def fail(message: str) -> None:
+    """Print ``message`` as the one-line error on stderr and exit with code 2."""
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(2)
+
+
+def command(group: typer.Typer, *args, **kwargs):
+    """Register a command of ``group`` whose MinibotsError becomes the one-line error."""
+    def decorate(function):
+        @functools.wraps(function)
+        def run(*a, **k):
+            try:
+                return function(*a, **k)
+            except MinibotsError as exc:
+                fail(str(exc))
+        group.command(*args, **kwargs)(run)
+        return function
+    return decorate
+
+
+def set_threads(threads: int) -> None:
+    """--threads: numba's thread count for this command (0 keeps all cores)."""
+    import numba
+
+    if threads < 0 or threads > numba.config.NUMBA_NUM_THREADS:
+        fail(f"--threads = {threads}: expected 0 (all) to {numba.config.NUMBA_NUM_THREADS}")
+    if threads:
+        numba.set_num_threads(threads)
