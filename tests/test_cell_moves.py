@@ -312,3 +312,84 @@ def test_a_move_off_the_board_fails_off_board_as_on_the_grid(model):
     game, result = one_step(cell_config(robot=robot, model=model, heading=135), [[0, 5]], [3])
     assert game.slots.fail[0, 0, 0] == OFF_BOARD and result.terminated[0]
     assert game.positions()[0][0] < -0.1      # it got past the margin, not all the way
+
+
+# The agreement test's situations (the calibration's 'after' ones, set up as
+# calibrate_moves does): a lone robot at rest on (5, 20) of the single board, facing its
+# previous move `before`, makes that move, then the measured move `action`, after a turn of
+# 45 (action - before) degrees. Measured (AGREEMENT_MOVES = 100 each, dt 2.5e-5 s; mean
+# duration of the moves that arrived +- its standard error, s; all 600 moves arrived):
+#   situation                 ode              surrogate        shipped calibration (32)
+#   aligned straight (0, 0)    6.7683 +- 0.0015   6.7644 +- 0.0014   6.7672 +- 0.0024
+#   45 then diagonal (0, 1)   20.555  +- 0.129   19.915  +- 0.103   20.011  +- 0.212
+#   90 then straight (6, 0)   24.573  +- 0.129   25.236  +- 0.141   25.333  +- 0.280
+# |ode - surrogate| against the bound: 0.0039 <= 0.0128, 0.64 <= 1.07, 0.66 <= 1.36; the
+# arrival rates 1.000 = 1.000 (bound 0.13). ode: 113 s of CPU for the 300 moves (23, 43
+# and 48 s), the surrogate 0.2 s per situation; the test 2 min 50 s wall (1 min 52 s CPU)
+# on a loaded 2-core machine, once compiled. With the surrogate's durations and departures
+# scaled by 1.2 every situation fails (|diff| 1.35 > 0.013, 3.34 > 1.11, 5.71 > 1.41);
+# with 7 of its 32 samples of the measured situation made to stall, every arrival check
+# fails (0.22 > 0.21): bounded by the calibration's 32 samples, the arrival check sees
+# only stall rates of about 20 % or more.
+AGREEMENT = {"aligned straight": (0, 0), "45 then diagonal": (0, 1),
+             "90 then straight": (6, 0)}
+AGREEMENT_MOVES = 100       # per situation and model
+AGREEMENT_SEED = 2718       # the calibration used 0 (its noise streams, its headings)
+NOISY = {"solver": {"dt_s": 2.5e-5}}   # the default robot (noise on), the calibration's dt
+
+
+def measured_moves(model, before, action, moves, seed):
+    """Durations (s) and arrivals of `moves` measured moves, each robot in its own episode
+    (MotionGame.reset draws each episode's noise or surrogate seed from `seed`'s stream)."""
+    from minibots.motion.calibrate_moves import START
+
+    draw = np.random.default_rng(seed)
+    game = MotionGame(cell_config(robot=NOISY, model=model, heading=45 * before))
+    duration_s, arrived = np.empty(moves), np.empty(moves, bool)
+    for k in range(moves):
+        game.reset(draw, starts=[list(START)])
+        game.step(np.array([before]))
+        assert game.slots.fail[0, 0, 0] == 0
+        game.step(np.array([action]))
+        duration_s[k] = game.slots.step_s[0, 0]
+        arrived[k] = game.slots.fail[0, 0, 0] == 0
+    return duration_s, arrived
+
+
+def mean_se(values):
+    return values.mean(), values.std(ddof=1) / math.sqrt(values.size)
+
+
+def rate_se(arrived):
+    """Binomial standard error of an arrival rate, at the add-one estimate (k + 1) / (n + 2):
+    not 0 when every move arrived (32 calibration samples that all arrived do not show a
+    rate of exactly 1)."""
+    p = (arrived.sum() + 1) / (arrived.size + 2)
+    return math.sqrt(p * (1.0 - p) / arrived.size)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("situation", list(AGREEMENT))
+def test_the_move_surrogate_agrees_with_ode_on_duration_and_arrival(situation):
+    """AGREEMENT_MOVES ode moves of a situation, their noise independent of the shipped
+    calibration's (other seeds), and as many surrogate moves agree in the mean duration of
+    the moves that arrived and in the arrival rate, within 4 combined standard errors (the
+    numbers above AGREEMENT). The surrogate resamples the calibration's 32 ode moves, so
+    its mean is off the true one by their standard error as well as by its own: the bound
+    adds the calibration's standard error to the two (no absolute slack: both models end a
+    move at a check instant)."""
+    from minibots.motion.move_surrogate import default_calibration
+
+    before, action = AGREEMENT[situation]
+    situation_key = mc.name(("after", (action - before) % mc.TURNS, mc.LENGTHS[action % 2]))
+    cal = mc.load(default_calibration())["situations"][situation_key]
+    cal_arrived = np.array(cal["progress"]) >= 1.0
+    _, cal_se = mean_se(np.array(cal["duration_s"])[cal_arrived])
+    ode_s, ode_ok = measured_moves("ode", before, action, AGREEMENT_MOVES, AGREEMENT_SEED)
+    sur_s, sur_ok = measured_moves("surrogate", before, action, AGREEMENT_MOVES,
+                                   AGREEMENT_SEED)
+    (ode_mean, ode_se), (sur_mean, sur_se) = mean_se(ode_s[ode_ok]), mean_se(sur_s[sur_ok])
+    bound_s = 4.0 * math.sqrt(ode_se**2 + sur_se**2 + cal_se**2)
+    assert abs(ode_mean - sur_mean) <= bound_s, (ode_mean, ode_se, sur_mean, sur_se, cal_se)
+    bound = 4.0 * math.sqrt(rate_se(ode_ok)**2 + rate_se(sur_ok)**2 + rate_se(cal_arrived)**2)
+    assert abs(ode_ok.mean() - sur_ok.mean()) <= bound, (ode_ok.mean(), sur_ok.mean())
