@@ -17,31 +17,26 @@ from typing import Any, Literal
 
 import yaml
 
-from .config_check import from_mapping
+from .config_check import documented, from_mapping
 from .errors import ConfigError
 from .physics.params import Robot
-
-
-def _doc(text: str, check: str | None = None, **kw):
-    """A dataclass field with a docstring and an optional constraint (config_check.CHECKS)."""
-    return field(metadata={"doc": text, "check": check}, **kw)
 
 
 @dataclass(frozen=True)
 class Scenario:
     """Board, zone, goals and start rules (method.md sections 1-2); robots = len(goals)."""
 
-    name: str = _doc("scenario name, recorded with every result", default="custom")
-    board_cm: int = _doc("board side in cm; the lattice is 0..board_cm on both axes",
+    name: str = documented("scenario name, recorded with every result", default="custom")
+    board_cm: int = documented("board side in cm; the lattice is 0..board_cm on both axes",
                          "positive", default=30)
-    zone: dict = _doc("restricted zone, inclusive lattice ranges {x: [lo, hi], y: [lo, hi]}",
+    zone: dict = documented("restricted zone, inclusive lattice ranges {x: [lo, hi], y: [lo, hi]}",
                       default_factory=lambda: {"x": [12, 18], "y": [12, 18]})
-    goals: list = _doc("one goal point [x, y] per robot",
+    goals: list = documented("one goal point [x, y] per robot",
                        default_factory=lambda: [[11, 15], [15, 19], [19, 15], [15, 11]])
-    starts: Any = _doc("'perimeter' (uniform on the board's edge points) or one "
+    starts: Any = documented("'perimeter' (uniform on the board's edge points) or one "
                        "{x: 'c +- r', y: 'c +- r'} per robot (integers in [c - r, c + r])",
                        default="perimeter")
-    min_spacing_cm: float = _doc("every pair of start points at least this far apart (cm); "
+    min_spacing_cm: float = documented("every pair of start points at least this far apart (cm); "
                                  "starts are always more than a body diameter apart",
                                  "non_negative", default=0.0)
 
@@ -50,14 +45,14 @@ class Scenario:
 class Reward:
     """Reward of method.md section 4 and its reading switches (section 7)."""
 
-    k: float = _doc("weight of the proximity penalty", "non_negative", default=1.0)
-    c: float = _doc("constant cost of a non-terminal step", "non_negative", default=0.5)
-    L: float = _doc("terminal reward magnitude: +L at the goal, -L on failure",
+    k: float = documented("weight of the proximity penalty", "non_negative", default=1.0)
+    c: float = documented("constant cost of a non-terminal step", "non_negative", default=0.5)
+    L: float = documented("terminal reward magnitude: +L at the goal, -L on failure",
                     "positive", default=1000.0)
-    step_cost: Literal["per_cm", "per_step"] = _doc(
+    step_cost: Literal["per_cm", "per_step"] = documented(
         "per_cm scales the non-terminal reward by the step length (sqrt 2 on diagonals)",
         default="per_cm")
-    gradient: Literal["new", "old"] = _doc(
+    gradient: Literal["new", "old"] = documented(
         "gradient sign choosing b = 1.5: the one this step produced (new) or the state's (old)",
         default="new")
 
@@ -66,11 +61,11 @@ class Reward:
 class Epsilon:
     """Epsilon-greedy schedule: start * decay^(episode // every), 0 after the explore share."""
 
-    start: float = _doc("initial exploration rate", "probability", default=0.9)
-    decay: float = _doc("multiplier applied every `every` episodes", "probability",
+    start: float = documented("initial exploration rate", "probability", default=0.9)
+    decay: float = documented("multiplier applied every `every` episodes", "probability",
                         default=0.999)
-    every: int = _doc("episodes between two decays", "positive", default=2500)
-    explore_fraction: float = _doc("share of the episodes with epsilon > 0", "probability",
+    every: int = documented("episodes between two decays", "positive", default=2500)
+    explore_fraction: float = documented("share of the episodes with epsilon > 0", "probability",
                                    default=0.8)
 
 
@@ -78,26 +73,26 @@ class Epsilon:
 class Train:
     """Learning budget, rates and the training-side reading switches."""
 
-    episodes: int = _doc("training episodes per run (the paper: 25,000,000 double, "
+    episodes: int = documented("training episodes per run (the paper: 25,000,000 double, "
                          "5,000,000 single)", "positive", default=25_000_000)
-    runs: int = _doc("independent runs, each from its own seed", "positive", default=20)
-    seed: int = _doc("master seed; run r's stream derives from (seed, r)", "non_negative",
+    runs: int = documented("independent runs, each from its own seed", "positive", default=20)
+    seed: int = documented("master seed; run r's stream derives from (seed, r)", "non_negative",
                      default=0)
-    gamma: float = _doc("discount factor", "probability", default=0.99)
-    eta: float = _doc("learning rate", "probability", default=0.01)
-    max_steps: int = _doc("joint steps before an episode is truncated", "positive",
+    gamma: float = documented("discount factor", "probability", default=0.99)
+    eta: float = documented("learning rate", "probability", default=0.01)
+    max_steps: int = documented("joint steps before an episode is truncated", "positive",
                           default=200)
-    truncation: Literal["fail", "bootstrap"] = _doc(
+    truncation: Literal["fail", "bootstrap"] = documented(
         "fail: reaching max_steps gives every moving robot -L and a terminal update",
         default="fail")
-    discount: Literal["per_step", "per_cm"] = _doc(
+    discount: Literal["per_step", "per_cm"] = documented(
         "per_cm discounts the bootstrap by gamma^(step length)", default="per_step")
-    parallel_episodes: int = _doc(
+    parallel_episodes: int = documented(
         "motion.model surrogate / ode: episodes of a run stepped in lockstep (one batched "
         "physics call advances every robot of all of them; the Q updates are applied in a "
         "fixed order, so results do not depend on the thread count)", "positive",
         default=16)
-    checkpoint_every_s: float = _doc(
+    checkpoint_every_s: float = documented(
         "seconds of wall time between checkpoints of `minibots train` (tables, generator "
         "states, curve; 0: only on Ctrl-C / SIGTERM); results do not depend on it",
         "non_negative", default=300.0)
@@ -108,11 +103,11 @@ class Train:
 class Env:
     """Environment reading switches (method.md section 7)."""
 
-    move_order: Literal["simultaneous", "sequential"] = _doc(
+    move_order: Literal["simultaneous", "sequential"] = documented(
         "sequential: robots move one at a time in random order, each checked against the "
         "others' current positions", default="simultaneous")
-    goal_obstacles: bool = _doc("another robot's goal point is an obstacle", default=True)
-    parked_obstacles: bool = _doc(
+    goal_obstacles: bool = documented("another robot's goal point is an obstacle", default=True)
+    parked_obstacles: bool = documented(
         "robots parked on their goal count in distances and collisions", default=True)
 
 
@@ -120,12 +115,12 @@ class Env:
 class Eval:
     """Greedy tests: the final one per run and the learning-curve points."""
 
-    episodes: int = _doc("test episodes per run after training", "positive", default=1000)
-    curve_points: int = _doc("learning-curve points during training (0 = none)",
+    episodes: int = documented("test episodes per run after training", "positive", default=1000)
+    curve_points: int = documented("learning-curve points during training (0 = none)",
                              "non_negative", default=20)
-    curve_episodes: int = _doc("test episodes per run at each curve point", "positive",
+    curve_episodes: int = documented("test episodes per run at each curve point", "positive",
                                default=100)
-    seed: int | None = _doc("seed of the test episodes (null: train.seed); always a stream "
+    seed: int | None = documented("seed of the test episodes (null: train.seed); always a stream "
                             "apart from the training streams", "non_negative", default=None)
 
 
@@ -133,43 +128,43 @@ class Eval:
 class Motion:
     """What an action does (physics.md section 8): a lattice move, or one decision period."""
 
-    model: Literal["grid", "surrogate", "ode"] = _doc(
+    model: Literal["grid", "surrogate", "ode"] = documented(
         "grid: one lattice point in the heading; ode: the robot: dynamics are integrated; "
         "surrogate: the robot's motion drawn from motion.calibration (statistics of ode)",
         default="grid")
-    action: Literal["cell", "hold"] = _doc(
+    action: Literal["cell", "hold"] = documented(
         "surrogate / ode: what an action does. cell: the robot drives to the neighbouring "
         "lattice point under closed-loop control, one action = one grid move (physics.md "
         "9); hold: it holds the heading a * 45 degrees for one decision period (section 8)",
         default="cell")
-    decision_s: float | None = _doc(
+    decision_s: float | None = documented(
         "decision period of surrogate / ode in s (null: robot.control.decision_s)",
         "positive", default=None)
-    check_s: float = _doc(
+    check_s: float = documented(
         "interval of the failure, collision and goal checks inside a decision (s); an "
         "integer multiple of robot.solver.dt_s dividing the decision period", "positive",
         default=0.01)
-    max_decisions: int = _doc(
+    max_decisions: int = documented(
         "action hold: decisions before a surrogate / ode episode is truncated (a lattice "
         "cell takes 3-4 decisions, a 45 degree turn about 4; cell moves use train.max_steps)",
         "positive", default=2000)
-    steer_s: float = _doc(
+    steer_s: float = documented(
         "action cell: the controller aims the heading at the move's target every steer_s "
         "(s); an integer multiple of check_s", "positive", default=0.1)
-    arrive_mm: float = _doc(
+    arrive_mm: float = documented(
         "action cell: a robot has arrived when its centre is this close to its target (mm); "
         "then it stops and waits for the others", "positive", default=0.2)
-    move_timeout_s: float = _doc(
+    move_timeout_s: float = documented(
         "action cell: a joint step ends after this long (s); the robots not arrived fail "
         "with cause stalled", "positive", default=60.0)
-    board_margin_cm: float = _doc(
+    board_margin_cm: float = documented(
         "off board when a centre leaves [-margin, board_cm + margin]: robots start on the "
         "board's edge and their centre wobbles by microns while they turn in place",
         "non_negative", default=0.1)
-    initial_heading: Any = _doc(
+    initial_heading: Any = documented(
         "each robot's heading psi at the start of an episode: random (uniform) or degrees",
         default="random")
-    calibration: str | None = _doc(
+    calibration: str | None = documented(
         "surrogate: per-decision statistics written by `minibots calibrate` (null: the "
         "file shipped for the default robot, minibots/motion/calibration_default.yaml)",
         default=None)
@@ -186,10 +181,10 @@ class Motion:
 class Config:
     """Everything one training needs; `config.yaml` in a run directory is this, resolved."""
 
-    scenario: Scenario = _doc(
+    scenario: Scenario = documented(
         "a built-in name (single, a-f) or an inline scenario mapping",
         default_factory=lambda: Scenario(**builtin_scenarios()[DEFAULT_SCENARIO]))
-    algorithm: Literal["double", "double_paper", "single"] = _doc(
+    algorithm: Literal["double", "double_paper", "single"] = documented(
         "double: van Hasselt's target; double_paper: the paper's printed max_a' B(s', a'); "
         "single: Q-learning", default="double")
     reward: Reward = field(default_factory=Reward)

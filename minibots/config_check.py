@@ -16,6 +16,12 @@ from typing import Any, Literal, get_args, get_origin
 
 from .errors import ConfigError
 
+def documented(text: str, check: str | None = None, **kw):
+    """A dataclass field with its docstring (shown by `minibots config --defaults`) and an
+    optional constraint, one of CHECKS."""
+    return dataclasses.field(metadata={"doc": text, "check": check}, **kw)
+
+
 # A field's metadata "check" -> (test, what the error says was expected).
 CHECKS = {
     "positive": (lambda v: v > 0, "> 0"),

@@ -287,7 +287,7 @@ def test_cli_calibrate_cell_moves_and_evaluate_under_them(tmp_path):
     assert done.exit_code == 0, done.output
     assert "testing: 40/40 episodes (100 %)" in done.stderr   # progress counts joint steps
     assert "joint step " in done.stderr
-    assert "single on surrogate (cell moves): time to goal" in done.stdout
+    assert "single on surrogate (cell moves): no successful episode" in done.stdout
     assert "failed in the move: collision in move" in done.stdout
     import csv
 

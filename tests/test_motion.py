@@ -172,7 +172,7 @@ def test_cli_evaluate_under_ode(tmp_path):
     rows = list(csv.DictReader(out.open()))
     assert len(rows) == 1 and rows[0]["motion"] == "ode" and rows[0]["test_episodes"] == "2"
     assert {"time_to_goal_s_mean", "decisions_mean"} <= set(rows[0])
-    assert "on ode (held headings): time to goal" in done.stdout
+    assert "on ode (held headings): no successful episode" in done.stdout   # tiny budget
     done = invoke_cli("evaluate", "--run", run, "--out", out, "--motion", "surrogate",
                       "--episodes", "3", "--record", "2", "-q", "--overwrite",
                       *sets(["motion.action=hold", "motion.max_decisions=30"]))

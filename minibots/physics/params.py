@@ -13,30 +13,26 @@ from typing import Literal
 
 import numpy as np
 
+from ..config_check import documented
 from ..errors import ConfigError
 from . import layout as L
-
-
-def _doc(text: str, check: str | None = None, **kw):
-    """A dataclass field with a docstring and an optional constraint (as in config.py)."""
-    return field(metadata={"doc": text, "check": check}, **kw)
 
 
 @dataclass(frozen=True)
 class Motor:
     """DC motor of each eccentric, inductance neglected (section 2.3; constants chosen)."""
 
-    resistance_ohm: float = _doc("armature resistance R", "positive", default=10.0)
-    torque_constant_n_m_per_a: float = _doc(
+    resistance_ohm: float = documented("armature resistance R", "positive", default=10.0)
+    torque_constant_n_m_per_a: float = documented(
         "torque constant k_t, equal to the back-emf constant k_e in V s/rad", "positive",
         default=1.0e-3)
-    inertia_kg_m2: float = _doc("rotor + eccentric inertia J (m r^2 = 6.6e-10 included)",
+    inertia_kg_m2: float = documented("rotor + eccentric inertia J (m r^2 = 6.6e-10 included)",
                                 "positive", default=4.0e-9)
-    viscous_loss_n_m_s: float = _doc("viscous loss b", "non_negative", default=1.0e-8)
-    coulomb_loss_n_m: float = _doc("Coulomb loss c; a rotor at rest stays stuck while "
+    viscous_loss_n_m_s: float = documented("viscous loss b", "non_negative", default=1.0e-8)
+    coulomb_loss_n_m: float = documented("Coulomb loss c; a rotor at rest stays stuck while "
                                    "|k_t i - m g r sin(theta)| <= c", "non_negative",
                                    default=1.0e-5)
-    supply_v: float = _doc("H-bridge supply V_max, bidirectional: |V| <= supply_v",
+    supply_v: float = documented("H-bridge supply V_max, bidirectional: |V| <= supply_v",
                            "positive", default=3.0)
 
 
@@ -44,31 +40,31 @@ class Motor:
 class Control:
     """PI speed loops, speed noise, phase locking and heading logic (sections 2.8, 4)."""
 
-    period_s: float = _doc("PI period T_c; an integer multiple of robot.solver.dt_s",
+    period_s: float = documented("PI period T_c; an integer multiple of robot.solver.dt_s",
                            "positive", default=1.0e-3)
-    kp_v_s_per_rad: float = _doc("PI proportional gain K_P", "non_negative", default=4.0e-3)
-    ki_v_per_rad: float = _doc("PI integral gain K_I", "non_negative", default=0.11)
-    omega_nom_rad_s: float = _doc("nominal motor speed of the motion primitives and of "
+    kp_v_s_per_rad: float = documented("PI proportional gain K_P", "non_negative", default=4.0e-3)
+    ki_v_per_rad: float = documented("PI integral gain K_I", "non_negative", default=0.11)
+    omega_nom_rad_s: float = documented("nominal motor speed of the motion primitives and of "
                                   "translation under heading control", "positive",
                                   default=1050.0)
-    omega_rotate_rad_s: float = _doc("motor speed while the heading logic rotates",
+    omega_rotate_rad_s: float = documented("motor speed while the heading logic rotates",
                                      "positive", default=1050.0)
-    noise: float = _doc("speed noise half-width: each motor's setpoint is multiplied by "
+    noise: float = documented("speed noise half-width: each motor's setpoint is multiplied by "
                         "1 + eps, eps ~ U(-noise, +noise) (0 = no noise)", "probability",
                         default=0.05)
-    noise_hold: Literal["control", "decision"] = _doc(
+    noise_hold: Literal["control", "decision"] = documented(
         "control: eps redrawn every control tick (white at 1/period_s); decision: held "
         "for each decision_s from the robot's reset", default="control")
-    phase_lock: bool = _doc("phase-locked motors: after each step theta_E = +-theta_D "
+    phase_lock: bool = documented("phase-locked motors: after each step theta_E = +-theta_D "
                             "whenever |ref_D| = |ref_E| != 0 (false: free phase)",
                             default=True)
-    decision_s: float = _doc("decision period T_dec; an integer multiple of period_s",
+    decision_s: float = documented("decision period T_dec; an integer multiple of period_s",
                              "positive", default=2.0)
-    heading_lo_deg: float = _doc("heading hysteresis: ROTATE switches to TRANSLATE when "
+    heading_lo_deg: float = documented("heading hysteresis: ROTATE switches to TRANSLATE when "
                                  "|error| < heading_lo_deg", "positive", default=1.5)
-    heading_hi_deg: float = _doc("heading hysteresis: TRANSLATE switches to ROTATE when "
+    heading_hi_deg: float = documented("heading hysteresis: TRANSLATE switches to ROTATE when "
                                  "|error| > heading_hi_deg", "positive", default=6.0)
-    reverse_allowed: bool = _doc("the heading logic may drive backwards when the reversed "
+    reverse_allowed: bool = documented("the heading logic may drive backwards when the reversed "
                                  "heading error is the smaller one", default=False)
 
 
@@ -76,12 +72,12 @@ class Control:
 class Solver:
     """Time step and the friction solver (sections 2.6-2.7)."""
 
-    dt_s: float = _doc("integration step", "positive", default=1.0e-5)
-    pgs_max_sweeps: int = _doc("projected Gauss-Seidel sweep cap per step", "positive",
+    dt_s: float = documented("integration step", "positive", default=1.0e-5)
+    pgs_max_sweeps: int = documented("projected Gauss-Seidel sweep cap per step", "positive",
                                default=40)
-    pgs_tolerance: float = _doc("PGS stops when max |dP| < tolerance * max_k mu_k N_k dt",
+    pgs_tolerance: float = documented("PGS stops when max |dP| < tolerance * max_k mu_k N_k dt",
                                 "positive", default=1.0e-7)
-    stick_test: bool = _doc(
+    stick_test: bool = documented(
         "before PGS, try the exact all-legs-stick solution (the least change of the "
         "warm-start impulses that stops the body, kept if every impulse lies in its "
         "friction disk); the velocities are the same, it only saves sweeps", default=True)
@@ -91,30 +87,30 @@ class Solver:
 class Robot:
     """Vibration-motor mini-robot: body, legs, eccentrics (physics.md section 3)."""
 
-    mass_kg: float = _doc("total mass M (eccentrics included)", "positive", default=0.100)
-    diameter_m: float = _doc("base diameter b_d (not used by the dynamics)", "positive",
+    mass_kg: float = documented("total mass M (eccentrics included)", "positive", default=0.100)
+    diameter_m: float = documented("base diameter b_d (not used by the dynamics)", "positive",
                              default=0.05)
-    height_m: float = _doc("height H (not used by the dynamics)", "positive", default=0.045)
-    eccentric_mass_kg: float = _doc("eccentric mass m per motor", "positive",
+    height_m: float = documented("height H (not used by the dynamics)", "positive", default=0.045)
+    eccentric_mass_kg: float = documented("eccentric mass m per motor", "positive",
                                     default=0.00021)
-    eccentricity_m: float = _doc("eccentricity r", "positive", default=0.00177)
-    axis_height_m: float = _doc("motor-axis height h above the ground", "non_negative",
+    eccentricity_m: float = documented("eccentricity r", "positive", default=0.00177)
+    axis_height_m: float = documented("motor-axis height h above the ground", "non_negative",
                                 default=0.003)
-    load_plane_y_m: float = _doc("|y| = d of the eccentric-load plane (D at +d, E at -d)",
+    load_plane_y_m: float = documented("|y| = d of the eccentric-load plane (D at +d, E at -d)",
                                  "positive", default=0.022)
-    leg_radius_m: float = _doc("radius rho of the leg circle; legs A, B, C at +60, 180, "
+    leg_radius_m: float = documented("radius rho of the leg circle; legs A, B, C at +60, 180, "
                                "-60 degrees", "positive", default=0.023)
-    yaw_inertia_kg_m2: float = _doc("yaw inertia I_z about the CM", "positive",
+    yaw_inertia_kg_m2: float = documented("yaw inertia I_z about the CM", "positive",
                                     default=3.1e-5)
-    cm_height_m: float = _doc("CM height z_c (d'Alembert tilt terms of the leg loads only)",
+    cm_height_m: float = documented("CM height z_c (d'Alembert tilt terms of the leg loads only)",
                               "non_negative", default=0.004)
-    cm_x_m: float = _doc("CM offset c_x from the base centre", default=0.0)
-    cm_y_m: float = _doc("CM offset c_y from the base centre", default=0.0)
-    mu_a: float = _doc("Coulomb coefficient of leg A (static = kinetic)", "non_negative",
+    cm_x_m: float = documented("CM offset c_x from the base centre", default=0.0)
+    cm_y_m: float = documented("CM offset c_y from the base centre", default=0.0)
+    mu_a: float = documented("Coulomb coefficient of leg A (static = kinetic)", "non_negative",
                        default=0.4)
-    mu_b: float = _doc("Coulomb coefficient of leg B", "non_negative", default=0.4)
-    mu_c: float = _doc("Coulomb coefficient of leg C", "non_negative", default=0.4)
-    gravity_m_s2: float = _doc("gravity g", "positive", default=9.81)
+    mu_b: float = documented("Coulomb coefficient of leg B", "non_negative", default=0.4)
+    mu_c: float = documented("Coulomb coefficient of leg C", "non_negative", default=0.4)
+    gravity_m_s2: float = documented("gravity g", "positive", default=9.81)
     motor: Motor = field(default_factory=Motor)
     control: Control = field(default_factory=Control)
     solver: Solver = field(default_factory=Solver)
