@@ -206,19 +206,36 @@ def _play(q, world, rules, rng, buf, eps, learn):
             if arrived[i]:
                 parked[i] = True
                 n_parked += 1
-        if any_fail:
+        over, success, limit = episode_over(any_fail, n_parked, n, last)
+        flags |= limit
+        if over:
             break
-        if n_parked == n:
-            success = True
-            break
-        if last:
-            flags |= STEP_LIMIT
+    path_cm, path_steps = mean_path(straight, diagonal)
+    return flags, success, robot_steps, path_cm, path_steps
+
+
+@njit(**INLINE_JIT)
+def episode_over(any_fail, n_parked, robots, last):
+    """After a joint step: (the episode is over, it succeeded, the flags it adds). A failure
+    ends it, every robot parked is a success, else its last step is the step limit."""
+    if any_fail:
+        return True, False, 0
+    if n_parked == robots:
+        return True, True, 0
+    return last, False, STEP_LIMIT if last else 0
+
+
+@njit(**INLINE_JIT)
+def mean_path(straight, diagonal):
+    """Mean over the robots of the path (cm: a diagonal move is sqrt 2) and of the moves,
+    from each robot's counts of straight and diagonal moves."""
+    n = straight.shape[0]
     path_cm = 0.0
     path_steps = 0.0
     for i in range(n):
         path_cm += straight[i] + SQRT2 * diagonal[i]
         path_steps += straight[i] + diagonal[i]
-    return flags, success, robot_steps, path_cm / n, path_steps / n
+    return path_cm / n, path_steps / n
 
 
 class Scratch(NamedTuple):

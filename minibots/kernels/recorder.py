@@ -13,23 +13,23 @@ import numpy as np
 from numba import njit, prange
 
 from .game import Board, start_game, step_game
-from .grid import SQRT2, STEP_LIMIT, encode_state
-from .learning import STAT_COLUMNS, greedy_action, tally
+from .grid import encode_state
+from .learning import STAT_COLUMNS, episode_over, greedy_action, mean_path, tally
 from .options import JIT, PARALLEL_JIT
 
 _START_FAILED = STAT_COLUMNS.index("start_failed")
 
 
 @njit(**JIT)
-def _bin_neighbours(px, py, moves, n, nn_sum, nn_count):
+def _bin_neighbours(px, py, straight, diagonal, n, nn_sum, nn_count):
     """Add one successful episode's nearest-robot distances per path bin.
 
-    Robot i's path is its positions at steps 0..T (T = moves[i], its last one on the
-    goal); point t falls in bin min(B - 1, B * t // T).
+    Robot i's path is its positions at steps 0..T (T = its moves, straight and diagonal;
+    the last on the goal); point t falls in bin min(B - 1, B * t // T).
     """
     bins = nn_sum.shape[1]
     for i in range(n):
-        T = moves[i]
+        T = straight[i] + diagonal[i]
         for t in range(T + 1):
             best = np.inf
             for j in range(n):
@@ -68,7 +68,7 @@ def _record_run(q, rng, world, rules, episodes, xs, ys, rewards, steps, flags_ou
     moving = np.zeros(n, np.bool_)
     px = np.zeros((rules.max_steps + 1, n), np.int64)
     py = np.zeros((rules.max_steps + 1, n), np.int64)
-    moves = np.zeros(n, np.int64)
+    straight = np.zeros(n, np.int64)
     diagonal = np.zeros(n, np.int64)
     robot_fail = np.zeros(n, np.int64)
     arrive_at = np.zeros(n, np.int64)
@@ -80,7 +80,7 @@ def _record_run(q, rng, world, rules, episodes, xs, ys, rewards, steps, flags_ou
             out[_START_FAILED] = 1.0
             return
         for i in range(n):
-            moves[i] = 0
+            straight[i] = 0
             diagonal[i] = 0
             robot_fail[i] = 0
             arrive_at[i] = -1
@@ -106,9 +106,10 @@ def _record_run(q, rng, world, rules, episodes, xs, ys, rewards, steps, flags_ou
                 step_reward[t, i] = 0.0
                 if not moving[i]:
                     continue
-                moves[i] += 1
                 if board.step_len[i] > 1.0:
                     diagonal[i] += 1
+                else:
+                    straight[i] += 1
                 rew = board.reward[i]
                 if last and not (any_fail or board.arrived[i]) and rules.truncation_fail:
                     rew = -rules.L
@@ -117,21 +118,14 @@ def _record_run(q, rng, world, rules, episodes, xs, ys, rewards, steps, flags_ou
                     arrive_at[i] = t + 1
                     n_parked += 1
             length = t + 1
-            if any_fail:
+            over, success, limit = episode_over(any_fail, n_parked, n, last)
+            flags |= limit
+            if over:
                 break
-            if n_parked == n:
-                success = True
-                break
-            if last:
-                flags |= STEP_LIMIT
-        path_cm = 0.0
-        path_steps = 0.0
-        for i in range(n):
-            path_cm += (moves[i] - diagonal[i]) + SQRT2 * diagonal[i]
-            path_steps += moves[i]
-        tally(out, flags, success, path_cm / n, path_steps / n)
+        path_cm, path_steps = mean_path(straight, diagonal)
+        tally(out, flags, success, path_cm, path_steps)
         if success and n > 1:
-            _bin_neighbours(px, py, moves, n, nn_sum, nn_count)
+            _bin_neighbours(px, py, straight, diagonal, n, nn_sum, nn_count)
         if e < record:
             steps[e] = length
             flags_out[e] = flags

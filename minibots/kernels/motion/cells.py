@@ -24,7 +24,7 @@ from ..options import INLINE_JIT, JIT, PARALLEL_JIT
 from ..physics.dynamics import advance_robot
 from ...physics.layout import C_CHI
 from ...rules import COLLISION_IN_MOVE, STALLED, ZONE_IN_MOVE
-from .slots import close_step, learn_step, nearest_d2, nearest_point
+from .slots import close_step, learn_step, mark_collisions, nearest_point, take_centres
 
 
 @njit(**JIT)
@@ -44,21 +44,14 @@ def check_move_slot(world, rules, geo, s, moving, x_m, y_m, r, p, elapsed_s, tim
     """The checks of one slot after a check interval (see check_moves); returns the
     number of its robots still moving."""
     n = s.x.shape[2]
-    any_moving = False
-    for i in range(n):
-        any_moving |= moving[r, p, i]
-    if not any_moving:
+    if not take_centres(s, moving, x_m, y_m, r, p, True):
         return 0
     s.step_s[r, p] = elapsed_s
     failed = False
     for i in range(n):
         if not moving[r, p, i]:
             continue
-        nx = 100.0 * x_m[r, p, i]
-        ny = 100.0 * y_m[r, p, i]
-        s.path_cm[r, p, i] += math.hypot(nx - s.x[r, p, i], ny - s.y[r, p, i])
-        s.x[r, p, i] = nx
-        s.y[r, p, i] = ny
+        nx, ny = s.x[r, p, i], s.y[r, p, i]
         if math.hypot(s.tx[r, p, i] - nx, s.ty[r, p, i] - ny) <= geo.arrive_cm:
             moving[r, p, i] = False
             s.arrive_s[r, p, i] = s.clock_s[r, p] + elapsed_s
@@ -69,11 +62,7 @@ def check_move_slot(world, rules, geo, s, moving, x_m, y_m, r, p, elapsed_s, tim
         elif world.cell[i, nearest_point(nx, world.size), nearest_point(ny, world.size)] == ZONE:
             s.fail[r, p, i] |= IN_ZONE
             failed = True
-    nearest_d2(world, rules, s.x[r, p], s.y[r, p], s.parked[r, p], s.d2_new[r, p])
-    for i in range(n):
-        if s.d2_new[r, p, i] <= rules.collision_d2:
-            s.fail[r, p, i] |= COLLISION
-            failed = True
+    failed |= mark_collisions(world, rules, s, r, p)
     still = 0
     for i in range(n):
         if moving[r, p, i] and timed_out and not failed:
@@ -185,13 +174,12 @@ def end_move_run(q, world, rules, rng, s, r, learn, counters, stats, grid_fail, 
             if parked[i]:
                 s.reward[r, p, i] = 0.0
                 continue
-            counters[0] += 1
-            s.decisions[r, p, i] += 1
             s2 = 0
             if not (any_fail or arrived[i]):
                 s2 = encode_state(world, tx[i], ty[i], d2_new[i], g_new[i])
             learn_step(q, rules, rng, s, r, p, i, reward[i], any_fail or arrived[i], last, s2,
-                       g_new[i], gamma_diagonal if step_len[i] > 1.0 else rules.gamma, learn)
+                       g_new[i], gamma_diagonal if step_len[i] > 1.0 else rules.gamma, learn,
+                       counters)
         n_parked = 0
         for i in range(n):
             xi[i] = tx[i]

@@ -257,35 +257,20 @@ def check_slot(world, rules, geo, s, moving, x_m, y_m, r, p, elapsed_s, chords):
     distance grows by the chord since the last check (else the motion model adds it).
     Returns the number of its robots still moving."""
     n = s.x.shape[2]
-    any_moving = False
-    for i in range(n):
-        any_moving |= moving[r, p, i]
-    if not any_moving:
+    if not take_centres(s, moving, x_m, y_m, r, p, chords):
         return 0
-    cd2 = rules.collision_d2
     failed = False
     for i in range(n):
         if not moving[r, p, i]:
             continue
-        nx = 100.0 * x_m[r, p, i]
-        ny = 100.0 * y_m[r, p, i]
-        if chords:
-            s.path_cm[r, p, i] += math.hypot(nx - s.x[r, p, i], ny - s.y[r, p, i])
-        s.x[r, p, i] = nx
-        s.y[r, p, i] = ny
-        f, arr = place(world, geo, i, nx, ny)
+        f, arr = place(world, geo, i, s.x[r, p, i], s.y[r, p, i])
         s.fail[r, p, i] |= f
         failed |= f != 0
         if arr:
             s.arrived[r, p, i] = True
             moving[r, p, i] = False
             s.arrive_s[r, p, i] = s.t[r, p] * geo.decision_s + elapsed_s
-    # a robot collides iff its nearest counted robot is within the body diameter
-    nearest_d2(world, rules, s.x[r, p], s.y[r, p], s.parked[r, p], s.d2_new[r, p])
-    for i in range(n):
-        if s.d2_new[r, p, i] <= cd2:
-            s.fail[r, p, i] |= COLLISION
-            failed = True
+    failed |= mark_collisions(world, rules, s, r, p)
     still = 0
     for i in range(n):
         if failed:
@@ -295,13 +280,42 @@ def check_slot(world, rules, geo, s, moving, x_m, y_m, r, p, elapsed_s, chords):
 
 
 @njit(**INLINE_JIT)
+def take_centres(s, moving, x_m, y_m, r, p, chords):
+    """Whether slot (r, p) has a moving robot; the moving robots' centres (cm) from the
+    motion model's (m), with ``chords`` their travelled distance grown by the chord since
+    the last check (else the motion model adds it)."""
+    any_moving = False
+    for i in range(s.x.shape[2]):
+        if not moving[r, p, i]:
+            continue
+        any_moving = True
+        nx = 100.0 * x_m[r, p, i]
+        ny = 100.0 * y_m[r, p, i]
+        if chords:
+            s.path_cm[r, p, i] += math.hypot(nx - s.x[r, p, i], ny - s.y[r, p, i])
+        s.x[r, p, i] = nx
+        s.y[r, p, i] = ny
+    return any_moving
+
+
+@njit(**INLINE_JIT)
+def mark_collisions(world, rules, s, r, p):
+    """Slot (r, p)'s nearest counted distances into d2_new, and COLLISION on every robot
+    whose nearest counted robot is within the body diameter; whether any robot collided."""
+    nearest_d2(world, rules, s.x[r, p], s.y[r, p], s.parked[r, p], s.d2_new[r, p])
+    hit = False
+    for i in range(s.x.shape[2]):
+        if s.d2_new[r, p, i] <= rules.collision_d2:
+            s.fail[r, p, i] |= COLLISION
+            hit = True
+    return hit
+
+
+@njit(**INLINE_JIT)
 def settle_slot(world, rules, s, moving, x_m, y_m, r, p):
     """check_slot where no check can fire (as the surrogate's horizon proves): the moving
     robots' centres and the nearest-robot distances (chords=False)."""
-    for i in range(s.x.shape[2]):
-        if moving[r, p, i]:
-            s.x[r, p, i] = 100.0 * x_m[r, p, i]
-            s.y[r, p, i] = 100.0 * y_m[r, p, i]
+    take_centres(s, moving, x_m, y_m, r, p, False)
     nearest_d2(world, rules, s.x[r, p], s.y[r, p], s.parked[r, p], s.d2_new[r, p])
 
 
@@ -340,8 +354,6 @@ def end_run(q, world, rules, geo, rng, s, r, learn, counters, stats):
             if parked[i]:
                 s.reward[r, p, i] = 0.0
                 continue
-            counters[0] += 1
-            s.decisions[r, p, i] += 1
             g = np.int64(np.sign(d2n[i] - s.d2[r, p, i]))
             close = 0.0
             if d2n[i] < world.no_neighbour:
@@ -353,7 +365,7 @@ def end_run(q, world, rules, geo, rng, s, r, learn, counters, stats):
             if not (any_fail or s.arrived[r, p, i]):
                 s2 = continuous_state(world, x[i], y[i], d2n[i], g)
             learn_step(q, rules, rng, s, r, p, i, rew, any_fail or s.arrived[r, p, i], last,
-                       s2, g, rules.gamma, learn)
+                       s2, g, rules.gamma, learn, counters)
         n_parked = 0
         for i in range(n):
             s.d2[r, p, i] = d2n[i]
@@ -366,9 +378,13 @@ def end_run(q, world, rules, geo, rng, s, r, learn, counters, stats):
 
 
 @njit(**INLINE_JIT)
-def learn_step(q, rules, rng, s, r, p, i, rew, terminal, last, s2, g, discount, learn):
-    """A moving robot's scored step: at the step limit under train.truncation fail -L and
-    terminal, then its reward, the Q update (if learn), its new state and gradient sign."""
+def learn_step(q, rules, rng, s, r, p, i, rew, terminal, last, s2, g, discount, learn,
+               counters):
+    """A moving robot's scored step: counted (counters[0], its decisions), at the step
+    limit under train.truncation fail -L and terminal, then its reward, the Q update (if
+    learn), its new state and gradient sign."""
+    counters[0] += 1
+    s.decisions[r, p, i] += 1
     if last and not terminal and rules.truncation_fail:
         rew = -rules.L
         terminal = True
