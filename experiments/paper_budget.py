@@ -38,7 +38,7 @@ def cell_budget(runs_dir: Path) -> dict | None:
         return None
     episodes = np.array([row["episode"] for row in docs[0]["curve"]])
     curve = 100 * np.mean([[row["success_rate"] for row in d["curve"]] for d in docs], axis=0)
-    final = 100 * float(np.mean([d["test"]["success_rate"] for d in docs]))
+    final = float(np.mean([100 * d["test"]["success_rate"] for d in docs]))
     seconds = np.array([d["train_seconds"] for d in docs])
     return {"runs": len(docs), "budget": docs[0]["episodes"], "final": final,
             "within_5": settled_at(episodes, curve, final, 5.0),
