@@ -32,7 +32,7 @@ from .config import Config, dump_yaml
 from .errors import MinibotsError
 from .training import TrainResult
 
-FORMAT_VERSION = 1
+COMPACT_VERSION = 1   # format of a compact run result (runs/run-NNN.json)
 RECORDED = 10   # test episodes per run whose full paths are kept
 RECORDING_FIELDS = ("xs", "ys", "rewards", "steps", "flags", "robot_flags", "arrival",
                     "neighbour_sum", "neighbour_count", "stats")
@@ -76,7 +76,7 @@ def documents(result: TrainResult) -> list[dict]:
     docs = []
     for k, run in enumerate(result.runs):
         docs.append({
-            "format_version": FORMAT_VERSION,
+            "format_version": COMPACT_VERSION,
             "run": run,
             "config_sha256": digest,
             "train_seed": seeding.run_seed(config.train.seed, run, seeding.TRAIN),
@@ -130,7 +130,7 @@ def read(runs_dir: Path, run: int, digest: str) -> dict | None:
         doc = json.loads(path.read_text())
     except (OSError, json.JSONDecodeError) as exc:
         raise MinibotsError(f"cannot read {path}: {exc}") from None
-    if doc.get("format_version") != FORMAT_VERSION or doc.get("config_sha256") != digest:
+    if doc.get("format_version") != COMPACT_VERSION or doc.get("config_sha256") != digest:
         return None
     return doc
 

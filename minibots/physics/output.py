@@ -30,7 +30,7 @@ from . import layout as L
 from .figure import figure3
 from .simulate import SimResult
 
-FORMAT_VERSION = 1
+SIMULATION_VERSION = 1   # format of a simulation directory's summary.json
 TRAJECTORY_COLUMNS = ("case", "pattern", "omega_rad_s", "robot", "t_s", "X_um", "Y_um",
                       "psi_deg", "omega_D_rad_s", "omega_E_rad_s", "N_A_N", "N_B_N", "N_C_N",
                       "unloaded")
@@ -48,7 +48,7 @@ def summary(result: SimResult, options: dict | None = None) -> dict:
     spec = asdict(result.spec)
     spec["cases"] = [c.label for c in result.spec.cases]
     return {
-        "format_version": FORMAT_VERSION,
+        "format_version": SIMULATION_VERSION,
         "options": options or {},
         "spec": spec,
         "dt_s": result.config.robot.solver.dt_s,
