@@ -4,7 +4,8 @@
 # runs the paper's budgets instead (many hours): its sweeps are the committed results,
 # experiments/results/paper/<sweep>/ (compact results; the Q tables stay on the machine),
 # and a rerun trains only the runs whose compact result is not there yet.
-# SWEEPS_ONLY=1 trains and stops before the tables and figures.
+# SWEEPS_ONLY=1 trains and stops before the tables and figures; FIGURES_ONLY=1 trains
+# nothing and makes the tables and figures of every sweep whose cells are all done.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 MB=${MINIBOTS:-.venv/bin/minibots}
@@ -20,7 +21,15 @@ fi
 mkdir -p "$OUT"
 cell() { echo "$RUNS/$1/cells/$2/run"; }
 
+# A sweep is complete when every cell has its aggregated run directory.
+complete() {
+  local cells=("$RUNS/$1"/cells/*/)
+  [ -d "${cells[0]}" ] || return 1
+  for c in "${cells[@]}"; do [ -f "$c/run/summary.json" ] || return 1; done
+}
+
 for sweep in "${SWEEPS[@]}"; do
+  [ "${FIGURES_ONLY:-0}" = 1 ] && break
   echo "== $sweep ($PROFILE)"
   start=$SECONDS
   "$MB" sweep --config "experiments/$sweep.yaml" --out "$RUNS/$sweep" --profile "$PROFILE" \
@@ -29,13 +38,14 @@ for sweep in "${SWEEPS[@]}"; do
 done
 [ "${SWEEPS_ONLY:-0}" = 1 ] && exit 0
 
+if complete table2; then
 # Table 2 (both readings of success and path) and the failure breakdown.
 t2=()
 for s in a b c d e f; do
   for a in double single; do t2+=(--run "$(cell table2 "algorithm=$a,scenario=$s")"); done
 done
 "$MB" evaluate "${t2[@]}" --out "$OUT/table2.csv" --markdown "$OUT/table2_strict.md" \
-  --record 10 --overwrite > /dev/null
+  --per-run "$OUT/table2_runs.csv" --record 10 --overwrite > /dev/null
 "$MB" evaluate "${t2[@]}" --out "$OUT/table2.csv" --markdown "$OUT/table2_paper_metrics.md" \
   --metrics paper --record 0 --overwrite > /dev/null
 # The README's picture: a successful recorded test episode (else the first) of scenario f.
@@ -48,11 +58,18 @@ for s in c f; do
   "$MB" plot trajectories "$(cell table2 "algorithm=double,scenario=$s")" --episodes 3 \
     --out "$OUT/trajectories_$s.png"
 done
+d=()
+for s in a b c d e f; do d+=("$(cell table2 "algorithm=double,scenario=$s")" --label "$s"); done
+"$MB" plot curves "${d[@]}" --out "$OUT/curves_double.png"
 "$MB" plot neighbours "$(cell table2 algorithm=double,scenario=c)" \
   "$(cell table2 algorithm=double,scenario=f)" --out "$OUT/neighbours_c_f.png"
+fi
+if complete fig7_kc; then
 # Fig 7 (k, c study).
-cp "$RUNS/fig7_kc/sweep.csv" "$OUT/fig7_kc.csv"
-"$MB" plot sweep "$OUT/fig7_kc.csv" --out "$OUT/fig7_kc.png"
+[ "$RUNS" = "$OUT" ] || cp "$RUNS/fig7_kc/sweep.csv" "$OUT/fig7_kc.csv"
+"$MB" plot sweep "$RUNS/fig7_kc/sweep.csv" --out "$OUT/fig7_kc.png"
+fi
+if complete fig5_single; then
 # Fig 5 (single robot).
 "$MB" evaluate --run "$(cell fig5_single algorithm=double)" --run "$(cell fig5_single algorithm=single)" \
   --out "$OUT/fig5_single.csv" --markdown "$OUT/fig5_single.md" --record 10 --overwrite > /dev/null
@@ -60,9 +77,12 @@ cp "$RUNS/fig7_kc/sweep.csv" "$OUT/fig7_kc.csv"
   --out "$OUT/fig5_single.png"
 "$MB" plot trajectories "$(cell fig5_single algorithm=double)" --episodes 5 \
   --out "$OUT/fig5_trajectories.png"
+fi
+if complete readings; then
 # The readings study.
 cp "$RUNS/readings/sweep.csv" "$OUT/readings.csv"
 "${PYTHON:-.venv/bin/python}" experiments/readings_table.py "$OUT/readings.csv" > "$OUT/readings.md"
+fi
 # The README shows the quick Table 2 between its table2 markers.
 if [ "$PROFILE" = quick ]; then
   "${PYTHON:-.venv/bin/python}" - "$OUT/table2_strict.md" README.md <<'PY'
