@@ -5,11 +5,12 @@
 # The compact paper results keep no Q tables, so each scenario's 20 runs are retrained
 # first from the cell's committed config (bit for bit: transfer_table.py checks every
 # run's final test against the committed one) into RUNS/<scenario> (runs/transfer).
-# A scenario whose three CSVs are in OUT is skipped: the table grows over sessions.
+# A test whose CSV is in OUT is not run again (delete the CSV to redo it): the table grows
+# over sessions, and a new surrogate calibration needs only the surrogate tests redone.
 # Environment: RUNS, OUT (experiments/results/physics_transfer), SURROGATE_EPISODES (1000
 # per run), ODE_EPISODES (5 per run; an ode episode of four robots costs about half a
 # minute of 2 cores), ODE_DT (the ode test's robot.solver.dt_s, 2.5e-5: speeds within
-# 0.5 % of dt = 1e-5, the calibration's dt).
+# 0.5 % of dt = 1e-5; the shipped move calibration was measured at it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 MB=${MINIBOTS:-.venv/bin/minibots}
@@ -19,25 +20,34 @@ PAPER=experiments/results/paper/table2/cells
 if [ $# -gt 0 ]; then SCENARIOS=("$@"); else SCENARIOS=(a b c d e f); fi
 mkdir -p "$OUT" "$RUNS"
 for s in "${SCENARIOS[@]}"; do
-  if [ -f "$OUT/grid_$s.csv" ] && [ -f "$OUT/surrogate_$s.csv" ] && [ -f "$OUT/ode_$s.csv" ]; then
-    echo "== $s: done"; continue
-  fi
   cfg="$PAPER/algorithm=double,scenario=$s/config.yaml"
   run="$RUNS/$s"
-  echo "== $s: train $(date +%T)"
-  if [ -f "$run/checkpoint.npz" ]; then
-    "$MB" train --resume "$run" --quiet
-  elif [ ! -f "$run/tables.npz" ]; then
-    "$MB" train --config "$cfg" --out "$run" --quiet
+  if [ -f "$OUT/grid_$s.csv" ] && [ -f "$OUT/surrogate_$s.csv" ] && [ -f "$OUT/ode_$s.csv" ]; then
+    echo "== $s: done"
+  else
+    echo "== $s: train $(date +%T)"
+    if [ -f "$run/checkpoint.npz" ]; then
+      "$MB" train --resume "$run" --quiet
+    elif [ ! -f "$run/tables.npz" ]; then
+      "$MB" train --config "$cfg" --out "$run" --quiet
+    fi
   fi
-  echo "== $s: grid and surrogate tests $(date +%T)"
-  "$MB" evaluate --run "$run" --out "$OUT/grid_$s.csv" --record 4 --overwrite > /dev/null
-  "$MB" evaluate --run "$run" --motion surrogate --episodes "${SURROGATE_EPISODES:-1000}" \
-    --record 4 --overwrite --out "$OUT/surrogate_$s.csv" > /dev/null
-  echo "== $s: ode test $(date +%T)"
-  "$MB" evaluate --run "$run" --motion ode --episodes "${ODE_EPISODES:-5}" \
-    --set "robot.solver.dt_s=${ODE_DT:-2.5e-5}" --record 2 --overwrite \
-    --out "$OUT/ode_$s.csv" > /dev/null
+  if [ ! -f "$OUT/grid_$s.csv" ]; then
+    echo "== $s: grid test $(date +%T)"
+    "$MB" evaluate --run "$run" --out "$OUT/grid_$s.csv" --record 4 --overwrite > /dev/null
+  fi
+  if [ ! -f "$OUT/surrogate_$s.csv" ]; then
+    echo "== $s: surrogate test $(date +%T)"
+    "$MB" evaluate --run "$run" --motion surrogate --episodes "${SURROGATE_EPISODES:-1000}" \
+      --record 4 --overwrite --out "$OUT/surrogate_$s.csv" > /dev/null
+  fi
+  if [ ! -f "$OUT/ode_$s.csv" ]; then
+    echo "== $s: ode test $(date +%T)"
+    "$MB" evaluate --run "$run" --motion ode --episodes "${ODE_EPISODES:-5}" \
+      --set "robot.solver.dt_s=${ODE_DT:-2.5e-5}" --record 2 --overwrite \
+      --out "$OUT/ode_$s.csv" > /dev/null
+  fi
+  [ -d "$run" ] || continue   # tested elsewhere: the CSVs only
   for m in grid surrogate ode; do
     n=2; [ "$m" = ode ] && [ "${ODE_EPISODES:-5}" -lt 2 ] && n=1
     "$MB" plot trajectories "$run" --motion "$m" --episodes "$n" \

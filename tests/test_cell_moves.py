@@ -256,7 +256,9 @@ def test_the_shipped_move_calibration_loads_and_fits_the_default_robot():
     mover = MoveSurrogateMover(cell_config(model="surrogate", robot={}), (1, 1, 1), 0)
     durations = mover.table[0]
     straight = durations[mc.situation_index(False, 0, False)]
-    assert straight.mean() == pytest.approx((10.0 - 0.2) / V_MM_S, rel=0.03)
+    # Most moves after an aligned one first turn off the previous move's residual heading
+    # error; the fastest ones translate at once, at the oracle's speed (6.67 s for 9.8 mm).
+    assert straight.min() == pytest.approx((10.0 - 0.2) / V_MM_S, rel=0.03)
     assert (durations[mc.situation_index(False, 2, False)].mean()
             > durations[mc.situation_index(False, 1, False)].mean() > straight.mean())
 
@@ -275,7 +277,9 @@ def test_cli_calibrate_cell_moves_and_evaluate_under_them(tmp_path):
     assert doc["motion"]["move_timeout_s"] == 20.0 and doc["samples"] == 2
     aligned = doc["situations"]["after_turn0_straight"]
     assert aligned["progress"] == [1.0, 1.0]
-    assert np.mean(aligned["duration_s"]) == pytest.approx(6.8, rel=0.05)
+    # the oracle's 6.7 s of translation, plus a few seconds of turning off the previous
+    # move's residual heading error (the shipped 128 samples: 6.8-15.8 s)
+    assert all(6.5 <= d <= 17.0 for d in aligned["duration_s"]), aligned["duration_s"]
     assert "after_turn0_straight" in done.stdout and f"wrote {cal}" in done.stdout
     run = tmp_path / "run"
     done = invoke_cli("train", "--config", CONFIGS / "single.yaml", "--out", run, "-q",
@@ -315,22 +319,21 @@ def test_a_move_off_the_board_fails_off_board_as_on_the_grid(model):
 
 
 # The agreement test's situations (the calibration's 'after' ones, set up as
-# calibrate_moves does): a lone robot at rest on (5, 20) of the single board, facing its
-# previous move `before`, makes that move, then the measured move `action`, after a turn of
-# 45 (action - before) degrees. Measured (AGREEMENT_MOVES = 100 each, dt 2.5e-5 s; mean
-# duration of the moves that arrived +- its standard error, s; all 600 moves arrived):
-#   situation                 ode              surrogate        shipped calibration (32)
-#   aligned straight (0, 0)    6.7683 +- 0.0015   6.7644 +- 0.0014   6.7672 +- 0.0024
-#   45 then diagonal (0, 1)   20.555  +- 0.129   19.915  +- 0.103   20.011  +- 0.212
-#   90 then straight (6, 0)   24.573  +- 0.129   25.236  +- 0.141   25.333  +- 0.280
-# |ode - surrogate| against the bound: 0.0039 <= 0.0128, 0.64 <= 1.07, 0.66 <= 1.36; the
-# arrival rates 1.000 = 1.000 (bound 0.13). ode: 113 s of CPU for the 300 moves (23, 43
-# and 48 s), the surrogate 0.2 s per situation; the test 2 min 50 s wall (1 min 52 s CPU)
-# on a loaded 2-core machine, once compiled. With the surrogate's durations and departures
-# scaled by 1.2 every situation fails (|diff| 1.35 > 0.013, 3.34 > 1.11, 5.71 > 1.41);
-# with 7 of its 32 samples of the measured situation made to stall, every arrival check
-# fails (0.22 > 0.21): bounded by the calibration's 32 samples, the arrival check sees
-# only stall rates of about 20 % or more.
+# calibrate_moves does): a lone robot at rest on (5, 20) of the single board, facing within
+# 22.5 degrees of its previous move `before`, makes that move, then the measured move
+# `action`, after a turn of 45 (action - before) degrees. Measured (AGREEMENT_MOVES = 100
+# each, dt 2.5e-5 s; mean duration of the moves that arrived +- its standard error, s; all
+# 600 moves arrived):
+#   situation                 ode               surrogate         shipped calibration (128)
+#   aligned straight (0, 0)   10.090 +- 0.135   10.005 +- 0.122   10.015 +- 0.121
+#   45 then diagonal (0, 1)   20.661 +- 0.210   20.461 +- 0.177   20.745 +- 0.168
+#   90 then straight (6, 0)   25.042 +- 0.208   25.178 +- 0.225   25.371 +- 0.192
+# |ode - surrogate| against the bound: 0.085 <= 0.875, 0.200 <= 1.288, 0.136 <= 1.446; the
+# arrival rates 1.000 = 1.000 (bound 0.064). ode: 136 s of CPU for the 300 moves (33, 48
+# and 55 s), the surrogate well under a second per situation; the test 2 min 17 s wall on a
+# loaded 2-core machine, once compiled. Durations scaled by 1.2 would move the surrogate's
+# means by 2.0, 4.1 and 5.0 s, far outside the bounds; a stall rate of about 7 % or more
+# fails the arrival check.
 AGREEMENT = {"aligned straight": (0, 0), "45 then diagonal": (0, 1),
              "90 then straight": (6, 0)}
 AGREEMENT_MOVES = 100       # per situation and model
@@ -344,9 +347,10 @@ def measured_moves(model, before, action, moves, seed):
     from minibots.motion.calibrate_moves import START
 
     draw = np.random.default_rng(seed)
-    game = MotionGame(cell_config(robot=NOISY, model=model, heading=45 * before))
     duration_s, arrived = np.empty(moves), np.empty(moves, bool)
     for k in range(moves):
+        heading = 45 * before + draw.uniform(-22.5, 22.5)
+        game = MotionGame(cell_config(robot=NOISY, model=model, heading=float(heading)))
         game.reset(draw, starts=[list(START)])
         game.step(np.array([before]))
         assert game.slots.fail[0, 0, 0] == 0
@@ -374,7 +378,7 @@ def test_the_move_surrogate_agrees_with_ode_on_duration_and_arrival(situation):
     """AGREEMENT_MOVES ode moves of a situation, their noise independent of the shipped
     calibration's (other seeds), and as many surrogate moves agree in the mean duration of
     the moves that arrived and in the arrival rate, within 4 combined standard errors (the
-    numbers above AGREEMENT). The surrogate resamples the calibration's 32 ode moves, so
+    numbers above AGREEMENT). The surrogate resamples the calibration's 128 ode moves, so
     its mean is off the true one by their standard error as well as by its own: the bound
     adds the calibration's standard error to the two (no absolute slack: both models end a
     move at a check instant)."""

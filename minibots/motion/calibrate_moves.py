@@ -62,8 +62,12 @@ def measure(config: Config, samples: int = 32, seed: int = 0,
     turn = np.array([SITUATIONS[k][1] for k in sit])
     move = np.array([int(SITUATIONS[k][2] == "diagonal") for k in sit])
     before = (move - turn) % TURNS   # the move that the 'after' situations make first
-    psi0 = np.where(first, np.radians(45.0 * (move - turn) + draw.uniform(-22.5, 22.5, n)),
-                    np.radians(45.0 * before))
+    sector = draw.uniform(-22.5, 22.5, n)
+    # The 'after' situations' previous move starts from a heading in its own sector too, as
+    # a move within an episode does: it ends with the heading logic's residual error, not
+    # exactly aligned (from an exact reversal of an exact heading the robot can dither).
+    history = draw.uniform(-22.5, 22.5, n)
+    psi0 = np.radians(np.where(first, 45.0 * (move - turn) + sector, 45.0 * before + history))
 
     out = {f: np.zeros(n) for f in FIELDS}
     total = 2 * geo.timeout_checks
