@@ -94,7 +94,9 @@ def calibrate(
     out: Path = typer.Option(..., "--out", "-o", help="Calibration YAML to write (for "
                              "motion.calibration)."),
     set_: Optional[list[str]] = typer.Option(None, "--set", help=SET_HELP),
-    samples: int = typer.Option(32, help="motion.action cell: noisy moves per situation."),
+    samples: int = typer.Option(32, help="motion.action cell: noisy moves per situation "
+                                "(the shipped calibration has 128, about 35 min on 2 cores, "
+                                "so that rare stalls show)."),
     robots: int = typer.Option(64, help="motion.action hold: noisy robots per situation."),
     decisions: int = typer.Option(4, help="motion.action hold: steady decisions measured "
                                   "per robot (after one from rest)."),
