@@ -250,6 +250,25 @@ def test_bad_cell_move_settings(key, value, message):
         from_dict(data)
 
 
+def test_calibration_moves_start_within_their_sector_and_after_a_realistic_previous_move():
+    """A first move starts within 22.5 degrees of the heading its situation names; an
+    'after' situation's previous move starts within 22.5 degrees of its own direction,
+    drawn, not exactly along it (an exact one made reversals dither: docs/motion.md)."""
+    from minibots.motion.calibrate_moves import setup
+
+    samples = 64
+    first, move, before, psi0 = setup(samples, np.random.default_rng(0))
+    assert first.size == len(mc.SITUATIONS) * samples
+    for k, (phase, turn, length) in enumerate(mc.SITUATIONS):
+        rows = slice(k * samples, (k + 1) * samples)
+        assert (first[rows] == (phase == "first")).all()
+        assert (move[rows] == int(length == "diagonal")).all()
+        assert (before[rows] == (move[rows] - turn) % mc.TURNS).all()
+        centre = 45.0 * ((move[rows] - turn) % mc.TURNS if phase == "first" else before[rows])
+        offset = (np.degrees(psi0[rows]) - centre + 180.0) % 360.0 - 180.0
+        assert np.abs(offset).max() <= 22.5 and offset.std() > 5.0
+
+
 def test_the_shipped_move_calibration_loads_and_fits_the_default_robot():
     from minibots.motion.move_surrogate import MoveSurrogateMover
 

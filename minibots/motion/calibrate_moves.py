@@ -31,6 +31,28 @@ def _move_config(config: Config) -> Config:
                    env=replace(config.env, move_order="simultaneous"))
 
 
+def setup(samples: int, draw: np.random.Generator):
+    """Every slot's set-up, SITUATIONS in order, ``samples`` slots each: whether it measures
+    a first move, the measured move (action 0, straight, or 1, diagonal), the move the
+    'after' situations make before it, and the start heading (rad).
+
+    A first move starts from a heading uniform in its 45-degree sector. An 'after'
+    situation's previous move does too, around its own direction, as a move within an
+    episode does; it then ends with the heading logic's residual error. Started exactly
+    aligned, it would end facing almost exactly along itself, and a reversal after it
+    would begin at exactly 180 degrees, where the heading logic can dither.
+    """
+    sit = np.repeat(np.arange(len(SITUATIONS)), samples)
+    first = np.array([SITUATIONS[k][0] == "first" for k in sit])
+    turn = np.array([SITUATIONS[k][1] for k in sit])
+    move = np.array([int(SITUATIONS[k][2] == "diagonal") for k in sit])
+    before = (move - turn) % TURNS
+    sector = draw.uniform(-22.5, 22.5, sit.size)
+    history = draw.uniform(-22.5, 22.5, sit.size)
+    psi0 = np.radians(np.where(first, 45.0 * (move - turn) + sector, 45.0 * before + history))
+    return first, move, before, psi0
+
+
 def measure(config: Config, samples: int = 32, seed: int = 0,
             progress: Callable[[int, int], None] | None = None) -> dict[str, np.ndarray]:
     """Every situation's samples: FIELDS -> (situations, samples) arrays."""
@@ -56,18 +78,7 @@ def measure(config: Config, samples: int = 32, seed: int = 0,
     stats = np.zeros((1, len(lockstep.MOTION_STAT_COLUMNS)))
     draw = np.random.default_rng(seed)
 
-    # situation of every slot; the measured move is action 0 (straight) or 1 (diagonal)
-    sit = np.repeat(np.arange(len(SITUATIONS)), samples)
-    first = np.array([SITUATIONS[k][0] == "first" for k in sit])
-    turn = np.array([SITUATIONS[k][1] for k in sit])
-    move = np.array([int(SITUATIONS[k][2] == "diagonal") for k in sit])
-    before = (move - turn) % TURNS   # the move that the 'after' situations make first
-    sector = draw.uniform(-22.5, 22.5, n)
-    # The 'after' situations' previous move starts from a heading in its own sector too, as
-    # a move within an episode does: it ends with the heading logic's residual error, not
-    # exactly aligned (from an exact reversal of an exact heading the robot can dither).
-    history = draw.uniform(-22.5, 22.5, n)
-    psi0 = np.radians(np.where(first, 45.0 * (move - turn) + sector, 45.0 * before + history))
+    first, move, before, psi0 = setup(samples, draw)
 
     out = {f: np.zeros(n) for f in FIELDS}
     total = 2 * geo.timeout_checks
