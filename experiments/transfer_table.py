@@ -88,6 +88,17 @@ def write_readme(rows: dict) -> None:
     README.write_text(head + BEGIN + readme_table(rows) + END + rest.split(END, 1)[1])
 
 
+GAPS_HEAD = """Where the success goes (mean rates): the episodes a model loses to failures that only
+continuous motion sees (collision_in_move + zone_in_move + stalled; an episode rarely has
+two) beside the success gap, so a gap the in-move failures account for shows as two
+similar numbers."""
+
+
+def in_move(row: dict) -> float:
+    """Mean % of episodes that failed in a move (the in-move causes summed)."""
+    return sum(float(row[f"{c}_rate_mean"]) for c in MOVE_CAUSES)
+
+
 def main(out: Path, readme: bool = False) -> None:
     rows = {}
     for path in sorted(out.glob("ode_*.csv")):
@@ -119,6 +130,13 @@ def main(out: Path, readme: bool = False) -> None:
             causes += ["-" if m == "grid" else pm(row, f"{c}_rate") for c in MOVE_CAUSES]
             lines.append(f"| {s} | {m} | {pm(row, 'time_to_goal_s')} | {steps} | "
                          + " | ".join(causes) + " |")
+    lines += ["", GAPS_HEAD, "", "| scenario | grid - ode (points) | ode episodes failed in "
+              "a move (%) | surrogate - ode (points) | surrogate episodes failed in a move (%) "
+              "|", "|---|---|---|---|---|"]
+    for s, r in rows.items():
+        g, u, o = (float(r[m]["success_rate_mean"]) for m in MODELS)
+        lines.append(f"| {s} | {g - o:.1f} | {in_move(r['ode']):.1f} | {u - o:.1f} | "
+                     f"{in_move(r['surrogate']):.1f} |")
     text = HEADER + "\n".join(lines) + "\n" + HOLD_NOTE
     (out / "transfer.md").write_text(text)
     print(text)
