@@ -19,29 +19,29 @@ OUT=${OUT:-experiments/results/physics_transfer}
 PAPER=experiments/results/paper/table2/cells
 if [ $# -gt 0 ]; then SCENARIOS=("$@"); else SCENARIOS=(a b c d e f); fi
 mkdir -p "$OUT" "$RUNS"
+missing() { [ ! -f "$OUT/$1_$s.csv" ]; }   # model $1's test of scenario $s is not done
 for s in "${SCENARIOS[@]}"; do
   cfg="$PAPER/algorithm=double,scenario=$s/config.yaml"
   run="$RUNS/$s"
-  if [ -f "$OUT/grid_$s.csv" ] && [ -f "$OUT/surrogate_$s.csv" ] && [ -f "$OUT/ode_$s.csv" ]; then
+  if ! missing grid && ! missing surrogate && ! missing ode; then
     echo "== $s: done"
-  else
+  elif [ -f "$run/checkpoint.npz" ]; then
+    echo "== $s: train (resumed) $(date +%T)"
+    "$MB" train --resume "$run" --quiet
+  elif [ ! -f "$run/tables.npz" ]; then
     echo "== $s: train $(date +%T)"
-    if [ -f "$run/checkpoint.npz" ]; then
-      "$MB" train --resume "$run" --quiet
-    elif [ ! -f "$run/tables.npz" ]; then
-      "$MB" train --config "$cfg" --out "$run" --quiet
-    fi
+    "$MB" train --config "$cfg" --out "$run" --quiet
   fi
-  if [ ! -f "$OUT/grid_$s.csv" ]; then
+  if missing grid; then
     echo "== $s: grid test $(date +%T)"
     "$MB" evaluate --run "$run" --out "$OUT/grid_$s.csv" --record 4 --overwrite > /dev/null
   fi
-  if [ ! -f "$OUT/surrogate_$s.csv" ]; then
+  if missing surrogate; then
     echo "== $s: surrogate test $(date +%T)"
     "$MB" evaluate --run "$run" --motion surrogate --episodes "${SURROGATE_EPISODES:-1000}" \
       --record 4 --overwrite --out "$OUT/surrogate_$s.csv" > /dev/null
   fi
-  if [ ! -f "$OUT/ode_$s.csv" ]; then
+  if missing ode; then
     echo "== $s: ode test $(date +%T)"
     "$MB" evaluate --run "$run" --motion ode --episodes "${ODE_EPISODES:-5}" \
       --set "robot.solver.dt_s=${ODE_DT:-2.5e-5}" --record 2 --overwrite \
