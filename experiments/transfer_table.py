@@ -3,9 +3,9 @@
     python experiments/transfer_table.py OUT_DIR [--readme]   # --readme: README's summary too
 
 For every scenario with grid_<s>.csv, surrogate_<s>.csv and ode_<s>.csv in OUT_DIR: success,
-no failure, path, time to goal, joint steps and failure causes side by side. The grid
-test of a retrained paper run reproduces its committed final test (the same seeds and
-1,000 episodes); the table says so, comparing each run with its compact result.
+no failure, path, time to goal, moves per robot, joint steps and failure causes side by
+side. The grid test of a retrained paper run reproduces its committed final test (the same
+seeds and 1,000 episodes); the table says so, comparing each run with its compact result.
 """
 
 from __future__ import annotations
@@ -37,6 +37,10 @@ runs; path and time over successful episodes. Written by
 appears once its three tests are done.
 
 """
+MOVES_NOTE = """The moves per robot (its path in lattice moves, over successful episodes) are the
+same quantity on all three models: physics.md 9 expects them equal, as the targets are
+lattice points. The joint steps of an episode are its slowest robot's moves (the grid's
+evaluation does not count them)."""
 HOLD_NOTE = """
 Before cell moves (`motion.action: hold`, a heading held for one 2-s decision, 2026-12-13,
 quick-profile policies of 4 runs): scenario a carried over (100 % on all three models),
@@ -119,16 +123,17 @@ def main(out: Path, readme: bool = False) -> None:
             f"{pm(o, 'path_length', 2)} | "
             + " / ".join(f"{r[m]['runs']} x {r[m]['test_episodes']}" for m in MODELS)
             + f" | {reproduced(s, g)} |")
-    lines += ["", "| scenario | model | time to goal (s) | joint steps (grid: moves) | "
+    lines += ["", MOVES_NOTE, "", "| scenario | model | time to goal (s) | moves per robot | "
+              "joint steps | "
               + " | ".join(c.replace("_", " ") + " (%)" for c in CAUSES + MOVE_CAUSES) + " |",
-              "|---|---|---|---|" + "---|" * (len(CAUSES) + len(MOVE_CAUSES))]
+              "|---|---|---|---|---|" + "---|" * (len(CAUSES) + len(MOVE_CAUSES))]
     for s, r in rows.items():
         for m in MODELS:
             row = r[m]
-            steps = pm(row, "path_steps") if m == "grid" else pm(row, "decisions")
             causes = [pm(row, f"{c}_rate") for c in CAUSES]
             causes += ["-" if m == "grid" else pm(row, f"{c}_rate") for c in MOVE_CAUSES]
-            lines.append(f"| {s} | {m} | {pm(row, 'time_to_goal_s')} | {steps} | "
+            lines.append(f"| {s} | {m} | {pm(row, 'time_to_goal_s')} | "
+                         f"{pm(row, 'path_steps')} | {pm(row, 'decisions')} | "
                          + " | ".join(causes) + " |")
     lines += ["", GAPS_HEAD, "", "| scenario | grid - ode (points) | ode episodes failed in "
               "a move (%) | surrogate - ode (points) | surrogate episodes failed in a move (%) "
