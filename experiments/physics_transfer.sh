@@ -10,7 +10,9 @@
 # Environment: RUNS, OUT (experiments/results/physics_transfer), SURROGATE_EPISODES (1000
 # per run), ODE_EPISODES (5 per run; an ode episode of four robots costs about half a
 # minute of 2 cores), ODE_DT (the ode test's robot.solver.dt_s, 2.5e-5: speeds within
-# 0.5 % of dt = 1e-5; the shipped move calibration was measured at it).
+# 0.5 % of dt = 1e-5; the shipped move calibration was measured at it), MINIBOTS and PYTHON
+# (.venv's minibots and python; one executable each, e.g. a wrapper script that puts a
+# worktree of a fixed commit on PYTHONPATH, so edits elsewhere cannot change a long test).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 MB=${MINIBOTS:-.venv/bin/minibots}
