@@ -41,6 +41,10 @@ MOVES_NOTE = """The moves per robot (its path in lattice moves, over successful 
 same quantity on all three models: physics.md 9 expects them equal, as the targets are
 lattice points. The joint steps of an episode are its slowest robot's moves (the grid's
 evaluation does not count them)."""
+GAPS_HEAD = """Where the success goes (mean rates): the episodes a model loses to failures that only
+continuous motion sees (collision_in_move + zone_in_move + stalled; an episode rarely has
+two) beside the success gap, so a gap the in-move failures account for shows as two
+similar numbers."""
 HOLD_NOTE = """
 Before cell moves (`motion.action: hold`, a heading held for one 2-s decision, 2026-12-13,
 quick-profile policies of 4 runs): scenario a carried over (100 % on all three models),
@@ -90,12 +94,6 @@ def write_readme(rows: dict) -> None:
     doc = README.read_text()
     head, rest = doc.split(BEGIN)
     README.write_text(head + BEGIN + readme_table(rows) + END + rest.split(END, 1)[1])
-
-
-GAPS_HEAD = """Where the success goes (mean rates): the episodes a model loses to failures that only
-continuous motion sees (collision_in_move + zone_in_move + stalled; an episode rarely has
-two) beside the success gap, so a gap the in-move failures account for shows as two
-similar numbers."""
 
 
 def in_move(row: dict) -> float:
