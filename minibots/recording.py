@@ -51,8 +51,8 @@ def recording_arrays(ev: Evaluation) -> dict[str, np.ndarray]:
     robots, size = world.cell.shape[0], world.size
     starts = np.zeros((robots, size, size), bool)
     for i in range(robots):
-        cells = world.start_cells[i, :world.start_count[i]]
-        starts[i, cells // size, cells % size] = True
+        points = world.start_points[i, :world.start_count[i]]
+        starts[i, world.cell_x[points], world.cell_y[points]] = True
     return {
         "format_version": np.int64(RECORDING_VERSION),
         "scenario": np.str_(c.scenario.name), "algorithm": np.str_(c.algorithm),

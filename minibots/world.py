@@ -9,9 +9,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .errors import ConfigError
-from .kernels.grid import (DOUBLE, DOUBLE_PAPER, FREE, MAX_START_DRAWS, OTHER_GOAL, OWN_GOAL,
-                           SINGLE, ZONE, Rules, World)
-from .rules import BODY_DIAMETER_CM, distance_class
+from .kernels.grid import (ARRIVED, DOUBLE, DOUBLE_PAPER, FREE, MAX_START_DRAWS, OTHER_GOAL,
+                           OWN_GOAL, SINGLE, ZONE, Rules, World)
+from .rules import (ACTION_DX, ACTION_DY, BODY_DIAMETER_CM, IN_ZONE, OFF_BOARD, ON_OTHER_GOAL,
+                    distance_class)
 
 if TYPE_CHECKING:   # types only: config.load_config checks geometry with this module
     from .config import Config, Scenario
@@ -141,14 +142,40 @@ def build_world(scenario: Scenario) -> World:
     dist_class = distance_class(d2)
     stride = 9 if n > 1 else 1
     return World(
+        **padded_layout(cell, start_cells, stride),
         size=size, cell=cell,
         goal_x=np.array([g[0] for g in goals], np.int64),
         goal_y=np.array([g[1] for g in goals], np.int64),
-        start_cells=start_cells,
         start_count=np.array([len(c) for c in candidates], np.int64),
         min_spacing2=int(min_spacing2), closeness=closeness,
         dist_class=dist_class.astype(np.int64), no_neighbour=int(no_neighbour),
         state_stride=stride, n_states=size * size * stride)
+
+
+def padded_outcome(cell: np.ndarray) -> np.ndarray:
+    """World.outcome of the per-robot cell codes: OFF_BOARD around the board, IN_ZONE,
+    ON_OTHER_GOAL, ARRIVED on the robot's own goal, 0 on a free point."""
+    n, size, _ = cell.shape
+    flags = np.zeros(OWN_GOAL + 1, np.uint8)
+    flags[ZONE], flags[OTHER_GOAL], flags[OWN_GOAL] = IN_ZONE, ON_OTHER_GOAL, ARRIVED
+    out = np.full((n, size + 2, size + 2), OFF_BOARD, np.uint8)
+    out[:, 1:-1, 1:-1] = flags[cell]
+    return out.reshape(n, -1)
+
+
+def padded_layout(cell: np.ndarray, start_cells: np.ndarray, stride: int) -> dict:
+    """The World fields of the padded board (pad, outcome, cell_x, cell_y, state_base,
+    delta, start_points) from the cell codes and the start points as x * size + y."""
+    size = cell.shape[1]
+    pad = size + 2
+    xs, ys = np.meshgrid(np.arange(-1, size + 1), np.arange(-1, size + 1), indexing="ij")
+    inside = (xs >= 0) & (ys >= 0) & (xs < size) & (ys < size)
+    base = np.where(inside, (xs * size + ys) * stride, 0)
+    starts = (start_cells // size + 1) * pad + start_cells % size + 1
+    return dict(pad=pad, outcome=padded_outcome(cell), cell_x=xs.ravel().astype(np.int32),
+                cell_y=ys.ravel().astype(np.int32), state_base=base.ravel().astype(np.int32),
+                delta=(ACTION_DX * pad + ACTION_DY).astype(np.int32),
+                start_points=starts.astype(np.int32))
 
 
 def _check_satisfiable(candidates, min_spacing2: int, min_spacing_cm: float) -> None:
@@ -196,5 +223,5 @@ def build_world_for(config: Config) -> World:
     if not config.env.goal_obstacles:
         cell = world.cell.copy()
         cell[cell == OTHER_GOAL] = FREE
-        world = world._replace(cell=cell)
+        world = world._replace(cell=cell, outcome=padded_outcome(cell))
     return world

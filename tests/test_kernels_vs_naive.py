@@ -72,7 +72,8 @@ def test_naive_world_matches_world_arrays(scenario):
     assert world.size == size and world.no_neighbour == w["no_neighbour"]
     for i, cells in enumerate(w["starts"]):
         assert world.start_count[i] == len(cells)
-        assert list(world.start_cells[i, :len(cells)]) == [x * size + y for x, y in cells]
+        assert list(world.start_points[i, :len(cells)]) == [
+            (x + 1) * (size + 2) + y + 1 for x, y in cells]
     for x in range(size):
         for y in range(size):
             for d2 in (25, 26, 36, 37, 100, 101, w["no_neighbour"]):

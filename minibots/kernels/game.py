@@ -1,8 +1,9 @@
 """One game of the grid MDP stepped from Python, for the environment interfaces.
 
-The rules are training's own (``grid.draw_starts``, ``grid.joint_step``,
-``grid.encode_state``): these kernels only replace ``learning.run_episode``'s loop with
-one call per joint step, so an environment and the training kernels cannot drift apart.
+The rules are training's own (``grid.draw_starts``, ``grid.joint_step``: grid.move,
+nearest and land on lattice coordinates; ``grid.encode_state``): these kernels only
+replace ``learning.run_episode``'s loop with one call per joint step, so an environment
+and the training kernels cannot drift apart.
 """
 
 from typing import NamedTuple

@@ -3,6 +3,12 @@
 Kernels see only arrays and scalars, bundled in two namedtuples built by ``minibots.world``:
 ``World`` (board, zone, goals, starts as lookup arrays) and ``Rules`` (reward, learning
 and reading switches as scalars).
+
+A joint step is ``move`` (every unparked robot, simultaneously or in order), ``nearest``
+(the distances after it) and ``land`` per robot (failures, arrival, gradient sign), on
+points of the padded board. Training (``learning``) calls them in its own loop;
+``joint_step`` is the same three on lattice coordinates, for the environments and the
+recordings.
 """
 
 from typing import NamedTuple
@@ -18,6 +24,8 @@ from ..rules import (ACTION_DX, ACTION_DY, CAUSES, COLLISION, DOUBLE, DOUBLE_PAP
                      OTHER_GOAL, OWN_GOAL, SINGLE, SQRT2, STEP_LIMIT, ZONE)
 
 _NON_NEGATIVE = np.int64(2**63 - 1)
+ARRIVED = 128   # World.outcome: the robot's own goal (above the failure flags)
+STEP_CM = np.where(np.arange(N_ACTIONS) % 2 == 1, SQRT2, 1.0)   # the length of each action
 
 # Largest number of start draws before a start rule is declared unsatisfiable.
 MAX_START_DRAWS = 100_000
@@ -30,7 +38,6 @@ class World(NamedTuple):
     cell: np.ndarray          # int8 (robots, size, size): FREE / ZONE / OTHER_GOAL / OWN_GOAL
     goal_x: np.ndarray        # int64 (robots,)
     goal_y: np.ndarray        # int64 (robots,)
-    start_cells: np.ndarray   # int64 (robots, max candidates): flat x * size + y
     start_count: np.ndarray   # int64 (robots,): candidates per robot
     min_spacing2: int         # least squared distance between start points (cm^2)
     closeness: np.ndarray     # float64 (no_neighbour + 1,): 1 - sqrt(d2) / D; 0 at no_neighbour
@@ -38,6 +45,16 @@ class World(NamedTuple):
     no_neighbour: int         # d2 sentinel when no other robot counts
     state_stride: int         # 9 with other robots (d, g in the state), 1 for a lone robot
     n_states: int
+    # The board padded by one lattice point on each side, points numbered p = (x + 1) *
+    # pad + (y + 1): a robot's position is one index, moved by one add (delta), and what
+    # standing on a point means is one lookup (outcome), also one step off the board.
+    pad: int                  # size + 2
+    outcome: np.ndarray       # uint8 (robots, pad * pad): failure flags | ARRIVED
+    cell_x: np.ndarray        # int32 (pad * pad): x of a point (-1 .. size)
+    cell_y: np.ndarray        # int32 (pad * pad)
+    state_base: np.ndarray    # int32 (pad * pad): (x * size + y) * state_stride, 0 off the board
+    delta: np.ndarray         # int32 (N_ACTIONS,): the index step of each action
+    start_points: np.ndarray  # int32 (robots, max candidates): each robot's start points
 
 
 class Rules(NamedTuple):
@@ -71,12 +88,25 @@ def index(v):
 
 
 @njit(**INLINE_JIT)
-def encode_state(world, x, y, d2, g):
-    """Flat state index of (x, y, distance class, gradient sign g in {-1, 0, 1})."""
-    s = x * world.size + y
+def point(world, x, y):
+    """The padded point of lattice point (x, y) (World.pad)."""
+    return (x + 1) * world.pad + (y + 1)
+
+
+@njit(**INLINE_JIT)
+def state_at(world, p, d2, g):
+    """Flat state index of padded point p, the nearest squared distance d2 (its distance
+    class) and gradient sign g in {-1, 0, 1}; a lone robot's state is its point alone."""
+    s = np.int64(world.state_base[index(p)])
     if world.state_stride == 1:
         return s
-    return (s * 3 + world.dist_class[index(d2)]) * 3 + (g + 1)
+    return s + world.dist_class[index(d2)] * 3 + (g + 1)
+
+
+@njit(**INLINE_JIT)
+def encode_state(world, x, y, d2, g):
+    """Flat state index of (x, y, distance class of d2, gradient sign g)."""
+    return state_at(world, point(world, x, y), d2, g)
 
 
 @njit(**JIT)
@@ -96,51 +126,43 @@ def _counts(parked, i, j, parked_obstacles):
 
 
 @njit(**INLINE_JIT)
-def pair_distances(world, rules, x, y, parked, d2, fail, mark_collisions):
-    """Squared distance from every robot to its nearest counted other robot, into d2.
-
-    With mark_collisions, every counted pair at d2 <= collision_d2 gets COLLISION in fail.
-    """
-    n = x.shape[0]
+def nearest(world, rules, pos, parked, d2):
+    """Squared distance from every robot (at padded points pos) to its nearest counted
+    other robot (no_neighbour if none), into d2."""
+    n = pos.shape[0]
     for i in range(n):
         d2[i] = world.no_neighbour
     for i in range(n):
+        xi, yi = world.cell_x[index(pos[i])], world.cell_y[index(pos[i])]
         for j in range(i + 1, n):
             j = index(j)
             if not _counts(parked, i, j, rules.parked_obstacles):
                 continue
-            dx = x[i] - x[j]
-            dy = y[i] - y[j]
+            dx = xi - world.cell_x[index(pos[j])]
+            dy = yi - world.cell_y[index(pos[j])]
             e = dx * dx + dy * dy
             d2[i] = min(d2[i], e)   # branch-free: which pair is nearest is data, not a pattern
             d2[j] = min(d2[j], e)
-            if mark_collisions and e <= rules.collision_d2:
-                fail[i] |= COLLISION
-                fail[j] |= COLLISION
 
 
 @njit(**INLINE_JIT)
-def draw_starts(world, rng, x, y):
-    """Draw start points by joint rejection until every pair is far enough apart.
+def draw_start_points(world, rng, pos):
+    """Draw start points (padded) by joint rejection until every pair is far enough apart.
 
     Returns False if MAX_START_DRAWS joint draws all failed (an unsatisfiable rule).
     """
-    n = x.shape[0]
-    size = world.size
+    n = pos.shape[0]
     for _ in range(MAX_START_DRAWS):
         for i in range(n):
-            p = world.start_cells[i, below(rng, world.start_count[i])]
-            x[i] = p // size
-            y[i] = p % size
+            pos[i] = world.start_points[i, below(rng, world.start_count[i])]
         ok = True
         for i in range(n):
+            xi, yi = world.cell_x[index(pos[i])], world.cell_y[index(pos[i])]
             for j in range(i + 1, n):
-                dx = x[i] - x[j]
-                dy = y[i] - y[j]
-                e = dx * dx + dy * dy
-                if e < world.min_spacing2:
+                dx = xi - world.cell_x[index(pos[j])]
+                dy = yi - world.cell_y[index(pos[j])]
+                if dx * dx + dy * dy < world.min_spacing2:
                     ok = False
-                    break
             if not ok:
                 break
         if ok:
@@ -157,52 +179,89 @@ def shuffle_order(rng, order):
 
 
 @njit(**INLINE_JIT)
+def move(world, rules, pos, parked, actions, order, fail):
+    """Every unparked robot's move by its action, in place; fail is cleared, then gets the
+    collisions of sequential moves (each robot, in order, checked against the others'
+    points, moved or not). A simultaneous step's collisions are land's."""
+    n = pos.shape[0]
+    for i in range(n):
+        fail[i] = 0
+    if not rules.sequential:
+        for i in range(n):
+            if not parked[i]:
+                pos[i] += world.delta[index(actions[i])]
+        return
+    for m in range(n):
+        i = index(order[m])
+        if parked[i]:
+            continue
+        pos[i] += world.delta[index(actions[i])]
+        xi, yi = world.cell_x[index(pos[i])], world.cell_y[index(pos[i])]
+        for j in range(n):
+            if j == i or not _counts(parked, i, j, rules.parked_obstacles):
+                continue
+            dx = xi - world.cell_x[index(pos[j])]
+            dy = yi - world.cell_y[index(pos[j])]
+            if dx * dx + dy * dy <= rules.collision_d2:
+                fail[i] |= COLLISION
+                fail[j] |= COLLISION
+
+
+@njit(**INLINE_JIT)
+def land(world, rules, i, p, d2_old, d2_new, fail):
+    """Robot i after its move, at padded point p with nearest squared distances d2_old
+    before and d2_new after the step: its failure flags (added to fail[i]: off the board,
+    zone, another's goal, a simultaneous step's collision), arrival and gradient sign."""
+    o = world.outcome[i, index(p)]
+    hit = not rules.sequential and d2_new <= rules.collision_d2
+    fail[i] |= (o & ~ARRIVED) | (COLLISION if hit else 0)
+    return o >= ARRIVED, (d2_new > d2_old) - (d2_new < d2_old)
+
+
+@njit(**INLINE_JIT)
 def cell_outcome(world, i, px, py):
     """Failure flags and arrival of robot i on lattice point (px, py) of the board: the
     zone, another robot's goal, or its own goal."""
-    code = world.cell[i, px, py]
-    if code == ZONE:
-        return IN_ZONE, False
-    if code == OTHER_GOAL:
-        return ON_OTHER_GOAL, False
-    return 0, code == OWN_GOAL
+    o = world.outcome[i, index(point(world, px, py))]
+    return o & ~ARRIVED, o >= ARRIVED
+
+
+@njit(**JIT)
+def _points(world, x, y):
+    """The padded points of lattice coordinates x, y."""
+    pos = np.empty(x.shape[0], np.int64)
+    for i in range(x.shape[0]):
+        pos[i] = point(world, x[i], y[i])
+    return pos
+
+
+@njit(**JIT)
+def pair_distances(world, rules, x, y, parked, d2, fail, mark_collisions):
+    """nearest for lattice coordinates x, y. With mark_collisions, every robot whose
+    nearest counted robot is within a body diameter gets COLLISION in fail."""
+    nearest(world, rules, _points(world, x, y), parked, d2)
+    if mark_collisions:
+        for i in range(x.shape[0]):
+            if d2[i] <= rules.collision_d2:
+                fail[i] |= COLLISION
 
 
 @njit(**INLINE_JIT)
-def _place(world, i, px, py):
-    """Failure flags and arrival of robot i standing at (px, py)."""
-    size = world.size
-    if px < 0 or py < 0 or px >= size or py >= size:
-        return OFF_BOARD, False
-    return cell_outcome(world, i, px, py)
+def draw_starts(world, rng, x, y):
+    """draw_start_points as lattice coordinates x, y (x holds the points meanwhile)."""
+    if not draw_start_points(world, rng, x):
+        return False
+    for i in range(x.shape[0]):
+        y[i] = world.cell_y[index(x[i])]
+        x[i] = world.cell_x[index(x[i])]
+    return True
 
 
-@njit(**INLINE_JIT)
-def _stay(x, y, i, new_x, new_y, fail, arrived, step_len):
-    """Robot i where it stands, before its move (if any): no failure, no arrival."""
-    new_x[i] = x[i]
-    new_y[i] = y[i]
-    fail[i] = 0
-    arrived[i] = False
-    step_len[i] = 0.0
-
-
-@njit(**INLINE_JIT)
-def _move(world, x, y, i, action, new_x, new_y, fail, arrived, step_len):
-    """Robot i's step by its action: the new point, step length, failures and arrival."""
-    a = index(action)
-    new_x[i] = x[i] + ACTION_DX[a]
-    new_y[i] = y[i] + ACTION_DY[a]
-    step_len[i] = SQRT2 if a % 2 == 1 else 1.0
-    f, arr = _place(world, i, new_x[i], new_y[i])
-    fail[i] |= f  # keeps a collision flagged by a robot that moved earlier
-    arrived[i] = arr
-
-
-@njit(**INLINE_JIT)
+@njit(**JIT)
 def joint_step(world, rules, x, y, parked, d2_old, g_old, actions, order,
                new_x, new_y, fail, arrived, d2_new, g_new, step_len, reward):
-    """One joint step of all unparked robots; returns whether any robot failed.
+    """One joint step of all unparked robots on lattice coordinates (the environments' and
+    recordings' form of move, nearest and land); returns whether any robot failed.
 
     Inputs: positions x, y, the parked flags, the nearest squared distance d2_old and
     gradient sign g_old of the current states, one action per robot (ignored when parked)
@@ -211,38 +270,26 @@ def joint_step(world, rules, x, y, parked, d2_old, g_old, actions, order,
     reward per robot (meaningful for unparked robots only).
     """
     n = x.shape[0]
-    cd2 = rules.collision_d2
-    if not rules.sequential:   # each robot stays or moves, in one pass
-        for i in range(n):
-            _stay(x, y, i, new_x, new_y, fail, arrived, step_len)
-            if not parked[i]:
-                _move(world, x, y, i, actions[i], new_x, new_y, fail, arrived, step_len)
-    else:   # all stay, then move one at a time in order, checked against the others
-        for i in range(n):
-            _stay(x, y, i, new_x, new_y, fail, arrived, step_len)
-        for m in range(n):
-            i = index(order[m])
-            if parked[i]:
-                continue
-            _move(world, x, y, i, actions[i], new_x, new_y, fail, arrived, step_len)
-            # Checked against the others' current positions (moved or not yet).
-            for j in range(n):
-                if j == i or not _counts(parked, i, j, rules.parked_obstacles):
-                    continue
-                dx = new_x[i] - new_x[j]
-                dy = new_y[i] - new_y[j]
-                if dx * dx + dy * dy <= cd2:
-                    fail[i] |= COLLISION
-                    fail[j] |= COLLISION
-    pair_distances(world, rules, new_x, new_y, parked, d2_new, fail, not rules.sequential)
+    pos = _points(world, x, y)
+    move(world, rules, pos, parked, actions, order, fail)
+    nearest(world, rules, pos, parked, d2_new)
     any_fail = False
+    for i in range(n):
+        new_x[i] = world.cell_x[index(pos[i])]
+        new_y[i] = world.cell_y[index(pos[i])]
+        arrived[i] = False
+        step_len[i] = 0.0
+        if parked[i]:   # still a collision partner
+            if not rules.sequential and d2_new[i] <= rules.collision_d2:
+                fail[i] |= COLLISION
+            continue
+        arrived[i], g_new[i] = land(world, rules, i, pos[i], d2_old[i], d2_new[i], fail)
+        step_len[i] = STEP_CM[index(actions[i])]
     for i in range(n):
         if parked[i]:
             continue
-        g = np.int64(np.sign(d2_new[i] - d2_old[i]))
-        g_new[i] = g
         any_fail |= fail[i] != 0
-        reward[i] = step_reward(rules, fail[i] != 0, arrived[i], g, g_old[i],
+        reward[i] = step_reward(rules, fail[i] != 0, arrived[i], g_new[i], g_old[i],
                                 world.closeness[index(d2_new[i])], step_len[i])
     return any_fail
 

@@ -19,9 +19,9 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from .grid import (DOUBLE, N_ACTIONS, SINGLE, SQRT2, STEP_LIMIT, draw_starts,
-                   encode_state, epsilon_at, index, joint_step, pair_distances,
-                   shuffle_order)
+from .grid import (DOUBLE, N_ACTIONS, SINGLE, SQRT2, STEP_CM, STEP_LIMIT, epsilon_at, index,
+                   draw_start_points, land, move, nearest, shuffle_order, state_at,
+                   step_reward)
 from .options import INLINE_JIT, PARALLEL_JIT, SERIAL_JIT
 from .intrinsics import lowest_bit, popcount, prefetch, stack_copy, stack_zeros, tied_actions
 from .rng import below, bit, next_u64, store_words, u53
@@ -38,12 +38,9 @@ _ACTION_BITS = np.uint64(N_ACTIONS - 1)
 
 class Buffers(NamedTuple):
     """One run's per-robot episode arrays (one entry per robot): the columns of its
-    Scratch."""
+    Scratch. Positions are World's padded points."""
 
-    x: np.ndarray
-    y: np.ndarray
-    new_x: np.ndarray
-    new_y: np.ndarray
+    pos: np.ndarray
     d2: np.ndarray
     d2_new: np.ndarray
     g: np.ndarray
@@ -55,10 +52,9 @@ class Buffers(NamedTuple):
     fail: np.ndarray
     straight: np.ndarray
     diagonal: np.ndarray
-    step_len: np.ndarray
-    reward: np.ndarray
     parked: np.ndarray
     arrived: np.ndarray
+    discount: np.ndarray      # (2,): of a straight and of a diagonal step
 
 
 @njit(**INLINE_JIT)
@@ -123,8 +119,9 @@ def update(q, rules, i, s, a, r, s2, terminal, discount, rng):
 @njit(**INLINE_JIT)
 def _prefetch_rows(q, i, s):
     """Request robot i's table rows at state s (both tables of double Q)."""
-    for t in range(q.shape[2]):
-        prefetch(q, i, s, t)
+    prefetch(q, i, s, 0)
+    if q.shape[2] == 2:
+        prefetch(q, i, s, 1)
 
 
 @njit(**INLINE_JIT)
@@ -144,67 +141,71 @@ def run_episode(q, world, rules, rng, buf, eps, learn):
 @njit(**INLINE_JIT)
 def _play(q, world, rules, rng, buf, eps, learn):
     """run_episode with the generator state rng."""
-    x, y, nx, ny = buf.x, buf.y, buf.new_x, buf.new_y
-    d2, d2n, g, gn = buf.d2, buf.d2_new, buf.g, buf.g_new
-    state, state_new, action = buf.state, buf.state_new, buf.action
-    order, fail = buf.order, buf.fail
-    straight, diagonal, step_len = buf.straight, buf.diagonal, buf.step_len
-    reward, parked, arrived = buf.reward, buf.parked, buf.arrived
-    n = x.shape[0]
-    if not draw_starts(world, rng, x, y):
+    pos, d2, d2n, g, gn = buf.pos, buf.d2, buf.d2_new, buf.g, buf.g_new
+    state, state_new, action, order, fail = (buf.state, buf.state_new, buf.action,
+                                             buf.order, buf.fail)
+    straight, diagonal, parked, arrived = buf.straight, buf.diagonal, buf.parked, buf.arrived
+    discount = buf.discount
+    n = pos.shape[0]
+    if not draw_start_points(world, rng, pos):
         return -1, False, 0, 0.0, 0.0
     for i in range(n):
-        parked[i] = False
+        parked[i] = 0
         g[i] = 0
         straight[i] = 0
         diagonal[i] = 0
         order[i] = i
-    pair_distances(world, rules, x, y, parked, d2, fail, False)
+    nearest(world, rules, pos, parked, d2)
     for i in range(n):
-        state[i] = encode_state(world, x[i], y[i], d2[i], 0)
+        state[i] = state_at(world, pos[i], d2[i], 0)
         _prefetch_rows(q, i, state[i])
-    gamma_diagonal = rules.gamma ** SQRT2 if rules.discount_per_cm else rules.gamma
+    discount[0] = rules.gamma
+    discount[1] = rules.gamma ** SQRT2 if rules.discount_per_cm else rules.gamma
     flags = 0
     success = False
     robot_steps = 0
     n_parked = 0
     for t in range(rules.max_steps):
         for i in range(n):
-            if not parked[i]:
+            if parked[i] == 0:
                 action[i] = choose_action(q, i, state[i], eps, rng)
         if rules.sequential:
             shuffle_order(rng, order)
-        any_fail = joint_step(world, rules, x, y, parked, d2, g, action, order,
-                              nx, ny, fail, arrived, d2n, gn, step_len, reward)
+        move(world, rules, pos, parked, action, order, fail)
+        nearest(world, rules, pos, parked, d2n)
+        any_fail = False
+        for i in range(n):   # outcomes and next states, their rows prefetched
+            arrived[i] = 0
+            if parked[i] != 0:
+                continue
+            arrived[i], gn[i] = land(world, rules, i, pos[i], d2[i], d2n[i], fail)
+            any_fail |= fail[i] != 0
+            state_new[i] = state_at(world, pos[i], d2n[i], gn[i])
+            _prefetch_rows(q, i, state_new[i])
         last = t == rules.max_steps - 1
-        for i in range(n):
-            state_new[i] = 0
-            if not (parked[i] or any_fail or arrived[i]):
-                state_new[i] = encode_state(world, nx[i], ny[i], d2n[i], gn[i])
-                _prefetch_rows(q, i, state_new[i])
-        for i in range(n):   # learn, then take the step (robot i's update reads no x, d2)
-            if not parked[i]:
+        for i in range(n):   # learn
+            if parked[i] == 0:
                 robot_steps += 1
-                diag = step_len[i] > 1.0
-                diagonal[i] += diag     # counts without a branch on the heading
-                straight[i] += 1 - diag
-                terminal = any_fail or arrived[i]
-                rew = reward[i]
+                a = index(action[i])
+                diag = a & 1   # odd actions are the diagonal ones
+                if not learn:   # path counts: tests only
+                    diagonal[i] += diag
+                    straight[i] += 1 - diag
+                terminal = any_fail or arrived[i] != 0
+                rew = step_reward(rules, fail[i] != 0, arrived[i] != 0, gn[i], g[i],
+                                  world.closeness[index(d2n[i])], STEP_CM[a])
                 if last and not terminal and rules.truncation_fail:
                     rew = -rules.L
                     terminal = True
-                s2 = state_new[i]
                 if learn:
-                    disc = gamma_diagonal if diag else rules.gamma
-                    update(q, rules, i, state[i], action[i], rew, s2, terminal, disc, rng)
-                state[i] = s2
+                    disc = discount[diag]   # a load, not a branch on the heading
+                    update(q, rules, i, state[i], a, rew, state_new[i], terminal, disc, rng)
+                state[i] = state_new[i]
                 g[i] = gn[i]
-            x[i] = nx[i]
-            y[i] = ny[i]
             d2[i] = d2n[i]
             flags |= fail[i]
-            if arrived[i]:
-                parked[i] = True
+            if arrived[i] != 0:
+                parked[i] = 1
                 n_parked += 1
         over, success, limit = episode_over(any_fail, n_parked, n, last)
         flags |= limit
@@ -239,29 +240,26 @@ def mean_path(straight, diagonal):
 
 
 class Scratch(NamedTuple):
-    """One run's episode scratch, one row per robot (its fields side by side, so a robot's
-    values share one base address): 15 integer, 2 float and 2 boolean columns."""
+    """One run's episode scratch: one row per robot (its fields side by side, so a robot's
+    values share one base address) of 14 integer columns, and two discounts."""
 
     ints: np.ndarray
     floats: np.ndarray
-    bools: np.ndarray
 
 
 @njit(**INLINE_JIT)
 def stack_scratch(n):
     """A zeroed Scratch of n robots on the caller's stack (intrinsics.stack_zeros): private
     to its thread, and memory the tables' stores cannot touch."""
-    return Scratch(stack_zeros(n, 15, np.int64), stack_zeros(n, 2, np.float64),
-                   stack_zeros(n, 2, np.bool_))
+    return Scratch(stack_zeros(n, 14, np.int64), stack_zeros(1, 2, np.float64))
 
 
 @njit(**INLINE_JIT)
 def _columns(scratch):
     """The Buffers of a Scratch: its columns."""
-    i, f, b = scratch.ints, scratch.floats, scratch.bools
+    i = scratch.ints
     return Buffers(i[:, 0], i[:, 1], i[:, 2], i[:, 3], i[:, 4], i[:, 5], i[:, 6], i[:, 7],
-                   i[:, 8], i[:, 9], i[:, 10], i[:, 11], i[:, 12], i[:, 13], i[:, 14],
-                   f[:, 0], f[:, 1], b[:, 0], b[:, 1])
+                   i[:, 8], i[:, 9], i[:, 10], i[:, 11], i[:, 12], i[:, 13], scratch.floats[0])
 
 
 @njit(**SERIAL_JIT)
