@@ -33,6 +33,7 @@ from numba.extending import intrinsic
 
 from minibots.bench import REFERENCE, _reference_binary
 from minibots.kernels.intrinsics import lowest_bit, popcount, stack_copy, stack_zeros
+from minibots.kernels.rng import next_u64 as _next   # xoshiro256**, the reference's Rng::next
 
 G, P = 31, 33                 # lattice points per side, padded side
 NCELL, NA, MAXD2 = P * P, 8, 2 * 32 * 32
@@ -99,27 +100,6 @@ def _prefetch(typingctx, a, off):
 @njit(inline="always")
 def _ix(v):
     return v & _NON_NEGATIVE
-
-
-@njit(inline="always")
-def _rotl(x, k):
-    return (x << np.uint64(k)) | (x >> np.uint64(64 - k))
-
-
-@njit(inline="always")
-def _next(s):
-    """xoshiro256** (the reference's Rng::next)."""
-    s0, s1, s2, s3 = s[0], s[1], s[2], s[3]
-    result = _rotl(s1 * np.uint64(5), 7) * np.uint64(9)
-    t = s1 << np.uint64(17)
-    s2 ^= s0
-    s3 ^= s1
-    s1 ^= s2
-    s0 ^= s3
-    s2 ^= t
-    s3 = _rotl(s3, 45)
-    s[0], s[1], s[2], s[3] = s0, s1, s2, s3
-    return result
 
 
 @njit(inline="always")
