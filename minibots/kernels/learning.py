@@ -37,8 +37,8 @@ _ACTION_BITS = np.uint64(N_ACTIONS - 1)
 
 
 class Buffers(NamedTuple):
-    """One run's per-robot episode arrays (one entry per robot): the columns of its
-    Scratch. Positions are World's padded points."""
+    """One run's episode arrays, views into its Scratch: per robot (one entry each), its
+    point on World's padded board and step state; and the two discounts."""
 
     pos: np.ndarray
     d2: np.ndarray
