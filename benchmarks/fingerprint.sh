@@ -1,36 +1,47 @@
 #!/usr/bin/env bash
-# Fingerprints of a checkout's results, to show a refactoring changes none (issue 21):
-# small grid and surrogate trainings and grid / surrogate / ode tests of the code in
-# CODE_DIR; prints a hash of every Q table, learning curve and test CSV. Compare two
-# checkouts (e.g. a worktree of the commit before and this one):
-#   bash benchmarks/fingerprint.sh ../before /tmp/fp_before > before.txt
-#   bash benchmarks/fingerprint.sh . /tmp/fp_after > after.txt
-#   diff <(tail -12 before.txt) <(tail -12 after.txt)
-# The CSVs name their run directory: they are hashed with OUT_DIR written as OUT.
+# Hashes of what a kernel change must leave bit for bit the same: tiny grid trainings in
+# every reading (tables, curves, test CSVs, recorded episodes) and the motion models (a
+# surrogate test, a surrogate training, an ode test). Run it for two checkouts and diff:
+#   bash benchmarks/fingerprint.sh CHECKOUT OUT > CHECKOUT.txt   (about 4 minutes)
 set -euo pipefail
 code=$(cd "$1" && pwd); out=$2; rm -rf "$out"; mkdir -p "$out"
-py=${PYTHON:-$(pwd)/.venv/bin/python}
-mb() { PYTHONPATH=$code "$py" -c 'from minibots.cli import app; app()' "$@"; }
-cfg=$code/configs/defaults.yaml
-mb train --config "$cfg" --set scenario=c --set train.runs=2 --set train.episodes=20000 \
-  --set train.epsilon.every=200 --out "$out/grid" -q
-mb train --config "$cfg" --set scenario=a --set train.runs=2 --set train.episodes=3000 \
-  --set train.epsilon.every=30 --set motion.model=surrogate --out "$out/sur" -q
-mb evaluate --run "$out/grid" --out "$out/grid.csv" --episodes 200 --per-run "$out/grid_runs.csv"
-mb evaluate --run "$out/grid" --out "$out/grid_sur.csv" --motion surrogate --episodes 50 \
-  --per-run "$out/grid_sur_runs.csv" -q
-mb evaluate --run "$out/sur" --out "$out/sur.csv" --motion surrogate --episodes 20 -q
-mb evaluate --run "$out/grid" --out "$out/grid_ode.csv" --motion ode --episodes 1 \
-  --set robot.solver.dt_s=5e-5 -q
-"$py" - "$out" <<'PY'
+py=$(cd "$(dirname "$0")/.." && pwd)/.venv/bin/python
+mb() { PYTHONPATH=$code $py -c 'from minibots.cli import app; app()' "$@" > /dev/null; }
+common=(--set train.runs=2 --set train.episodes=6000 --set train.epsilon.every=30
+        --set eval.episodes=100 -q)
+k=0
+while read -r cfg extra; do
+  k=$((k+1))
+  mb train --config "$code/configs/$cfg" "${common[@]}" $extra --out "$out/r$k"
+  mb evaluate --run "$out/r$k" --out "$out/r$k.csv" --episodes 100 --per-run "$out/r${k}_runs.csv" -q
+done <<'LIST'
+scenario_f.yaml
+scenario_c.yaml --set env.move_order=sequential
+scenario_e.yaml --set env.parked_obstacles=false
+scenario_b.yaml --set algorithm=single --set reward.gradient=old
+scenario_d.yaml --set algorithm=double_paper --set train.truncation=bootstrap
+scenario_a.yaml --set reward.step_cost=per_step --set train.discount=per_cm
+scenario_f.yaml --set env.goal_obstacles=false --set env.move_order=sequential --set env.parked_obstacles=false
+single.yaml
+single.yaml --set algorithm=single
+LIST
+mb train --config "$code/configs/scenario_a.yaml" --set train.runs=2 --set train.episodes=20000 \
+  --set train.epsilon.every=20 --out "$out/m" -q
+mb evaluate --run "$out/m" --out "$out/m_surrogate.csv" --motion surrogate --episodes 50 -q
+mb evaluate --run "$out/m" --out "$out/m_ode.csv" --motion ode --episodes 1 --set robot.solver.dt_s=5e-5 -q
+mb train --config "$code/configs/scenario_a.yaml" --set train.runs=2 --set train.episodes=300 \
+  --set train.epsilon.every=3 --set motion.model=surrogate --out "$out/s" -q
+$py - "$out" <<'PY'
 import hashlib, pathlib, sys
 import numpy as np
 out = pathlib.Path(sys.argv[1])
-for d in ("grid", "sur"):
-    with np.load(out / d / "tables.npz") as z:
-        for k in sorted(z.files):
-            print(d, k, hashlib.sha256(np.ascontiguousarray(z[k]).tobytes()).hexdigest()[:16])
-for f in sorted(out.glob("*.csv")) + sorted(out.glob("*/curve*.csv")):
-    text = f.read_bytes().replace(str(out).encode(), b"OUT")
-    print(f.relative_to(out), hashlib.sha256(text).hexdigest()[:16])
+digest = lambda b: hashlib.sha256(b).hexdigest()[:12]   # noqa: E731
+for run in sorted(p for p in out.iterdir() if p.is_dir()):
+    tables = np.load(run / "tables.npz")
+    parts = [digest(np.ascontiguousarray(tables[k]).tobytes()) for k in sorted(tables.files)]
+    parts += [digest((run / f).read_bytes()) for f in ("curve.csv", "test_episodes.npz")
+              if (run / f).exists()]
+    print(run.name, *parts)
+for csv in sorted(out.glob("*.csv")):   # the run folder's path is a column: left out
+    print(csv.name, digest(csv.read_text().replace(str(out), "OUT").encode()))
 PY
