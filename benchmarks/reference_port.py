@@ -32,7 +32,8 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from minibots.bench import REFERENCE, _reference_binary
-from minibots.kernels.intrinsics import lowest_bit, popcount, stack_copy, stack_zeros
+from minibots.kernels.intrinsics import (lowest_bit, max_mask, popcount, stack_copy,
+                                        stack_zeros)
 from minibots.kernels.rng import next_u64 as _next   # xoshiro256**, the reference's Rng::next
 
 G, P = 31, 33                 # lattice points per side, padded side
@@ -64,21 +65,7 @@ def _tie_mask(typingctx, qa, qb, off, two):
         va, vb = (builder.load(builder.bitcast(_pointer(context, builder, signature, args, k, 2),
                                                vec.as_pointer()), align=8) for k in (0, 1))
         two_ = context.cast(builder, args[3], signature.args[3], types.boolean)
-        v = builder.select(two_, builder.fadd(va, vb), va)
-        m, n = v, NA
-        while n > 1:
-            n //= 2
-            idx = [ir.Constant(ir.VectorType(ir.IntType(32), n), list(range(lo, lo + n)))
-                   for lo in (0, n)]
-            lo, hi = (builder.shuffle_vector(m, m, k) for k in idx)
-            m = builder.select(builder.fcmp_ordered(">", hi, lo), hi, lo)
-        best = builder.extract_element(m, ir.Constant(ir.IntType(32), 0))
-        undefined = ir.Constant(vec, ir.Undefined)
-        first = builder.insert_element(undefined, best, ir.Constant(ir.IntType(32), 0))
-        splat = builder.shuffle_vector(first, undefined, ir.Constant(
-            ir.VectorType(ir.IntType(32), NA), [0] * NA))
-        mask = builder.bitcast(builder.fcmp_ordered("==", v, splat), ir.IntType(NA))
-        return builder.zext(mask, ir.IntType(64))
+        return max_mask(builder, builder.select(two_, builder.fadd(va, vb), va))
     return sig, codegen
 
 

@@ -97,29 +97,33 @@ def tied_actions(typingctx, q, i, s, t, two):
             cgutils.get_item_pointer(context, builder, aryty, ary, [i_, s_, k, zero]),
             vec.as_pointer()), align=8) for k in (t_, t2)]
         other = builder.select(two_, rows[1], ir.Constant(vec, [0.0] * N_ACTIONS))
-        v = builder.fadd(rows[0], other)
-
-        def vmax(a, b):
-            return builder.select(builder.fcmp_ordered(">", b, a), b, a)
-
-        def half(x, lo, n):
-            return builder.shuffle_vector(x, x, ir.Constant(
-                ir.VectorType(ir.IntType(32), n), list(range(lo, lo + n))))
-
-        m = v
-        n = N_ACTIONS
-        while n > 1:
-            n //= 2
-            m = vmax(half(m, 0, n), half(m, n, n))
-        best = builder.extract_element(m, ir.Constant(ir.IntType(32), 0))
-        undefined = ir.Constant(vec, ir.Undefined)
-        first = builder.insert_element(undefined, best, ir.Constant(ir.IntType(32), 0))
-        splat = builder.shuffle_vector(first, undefined, ir.Constant(
-            ir.VectorType(ir.IntType(32), N_ACTIONS), [0] * N_ACTIONS))
-        mask = builder.bitcast(builder.fcmp_ordered("==", v, splat), ir.IntType(N_ACTIONS))
-        return builder.zext(mask, ir.IntType(64))
+        return max_mask(builder, builder.fadd(rows[0], other))
 
     return sig, codegen
+
+
+def max_mask(builder, v):
+    """Codegen: the int64 bit mask of the lanes of the 8-wide double vector v that equal its
+    maximum (a shuffle tree for the maximum, then one equality compare)."""
+    def vmax(a, b):
+        return builder.select(builder.fcmp_ordered(">", b, a), b, a)
+
+    def half(x, lo, n):
+        return builder.shuffle_vector(x, x, ir.Constant(
+            ir.VectorType(ir.IntType(32), n), list(range(lo, lo + n))))
+
+    m = v
+    n = N_ACTIONS
+    while n > 1:
+        n //= 2
+        m = vmax(half(m, 0, n), half(m, n, n))
+    best = builder.extract_element(m, ir.Constant(ir.IntType(32), 0))
+    undefined = ir.Constant(v.type, ir.Undefined)
+    first = builder.insert_element(undefined, best, ir.Constant(ir.IntType(32), 0))
+    splat = builder.shuffle_vector(first, undefined, ir.Constant(
+        ir.VectorType(ir.IntType(32), N_ACTIONS), [0] * N_ACTIONS))
+    mask = builder.bitcast(builder.fcmp_ordered("==", v, splat), ir.IntType(N_ACTIONS))
+    return builder.zext(mask, ir.IntType(64))
 
 
 @intrinsic
