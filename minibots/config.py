@@ -233,13 +233,15 @@ def check_motion(config: Config) -> None:
 # ---------------------------------------------------------------------------- loading
 
 DEFAULT_SCENARIO = "f"
+# libyaml's parser when PyYAML has it (the same documents, ten times faster to read).
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 INLINE_REQUIRED = ("name", "goals", "starts")
 
 
 def builtin_scenarios() -> dict[str, dict]:
     """The scenarios shipped with the package (minibots/scenarios.yaml), by name."""
     text = resources.files("minibots").joinpath("scenarios.yaml").read_text()
-    return yaml.safe_load(text)
+    return yaml.load(text, Loader=_LOADER)
 
 
 def read_yaml(path: str | Path) -> dict:
@@ -250,7 +252,7 @@ def read_yaml(path: str | Path) -> dict:
     except OSError as exc:
         raise ConfigError(f"cannot read config file {path}: {exc.strerror or exc}") from None
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_LOADER)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -271,7 +273,7 @@ def parse_override(text: str) -> tuple[str, Any]:
     if not sep or not key:
         raise ConfigError(f"--set {text!r}: expected KEY=VALUE, e.g. --set reward.k=5")
     try:
-        value = yaml.safe_load(raw) if raw.strip() else None
+        value = yaml.load(raw, Loader=_LOADER) if raw.strip() else None
     except yaml.YAMLError:
         raise ConfigError(f"--set {key}: cannot parse {raw!r} as a YAML value") from None
     return key, value

@@ -185,9 +185,9 @@ def _check_satisfiable(candidates, min_spacing2: int, min_spacing_cm: float) -> 
         return
     rng = np.random.default_rng(0)
     pools = [np.array(c) for c in candidates]
-    left = MAX_START_DRAWS
+    left, batch = MAX_START_DRAWS, 64   # a satisfiable rule passes in the first few
     while left > 0:
-        batch = min(left, 20_000)
+        batch = min(left, batch * 4)
         pts = np.stack([p[rng.integers(len(p), size=batch)] for p in pools], axis=1)
         ok = np.ones(batch, bool)
         for i in range(n):
