@@ -5,8 +5,10 @@
 # reading in stop 22. Run it for two checkouts and diff:
 #   bash benchmarks/fingerprint.sh CHECKOUT OUT > CHECKOUT.txt   (about 4 minutes)
 set -euo pipefail
-code=$(cd "$1" && pwd); out=$2; rm -rf "$out"; mkdir -p "$out"
+code=$(cd "$1" && pwd); out=$2; rm -rf "$out"; mkdir -p "$out"; out=$(cd "$out" && pwd)
 py=$(cd "$(dirname "$0")/.." && pwd)/.venv/bin/python
+cd "$code"   # python puts the working directory first on sys.path: another checkout's
+             # minibots/ there would shadow PYTHONPATH
 mb() { PYTHONPATH=$code $py -c 'from minibots.cli import app; app()' "$@" > /dev/null; }
 common=(--set train.runs=2 --set train.episodes=6000 --set train.epsilon.every=30
         --set eval.episodes=100 -q)

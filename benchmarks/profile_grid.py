@@ -1,15 +1,17 @@
 """Instruction profile of the grid training kernel: where its instructions per robot-step go.
 
-Runs ``learning.train_run`` (scenario f, double Q, 1 run, one thread) under valgrind's
-callgrind, then maps the per-instruction counts onto a disassembly of the jitted function
-(numba's code has no symbols, so the script dumps the machine code and its address from
-inside the profiled process). Prints the instructions and branch mispredictions per robot-step in
-the kernel, a few overhead classes (negative-index wraparound fixes, multiplies by runtime
-strides, stack traffic from spilled registers), the costliest straight-line blocks and the
-most mispredicted branches.
+Runs the serial training kernel that ``minibots train`` uses (``learning.train_run_for``;
+scenario f, double Q by default; 1 run, one thread) under valgrind's callgrind, then maps
+the per-instruction counts onto a disassembly of the jitted function (numba's code has no
+symbols, so the script dumps the machine code and its address from inside the profiled
+process). Prints the instructions and branch mispredictions per robot-step in the kernel,
+a few overhead classes (negative-index wraparound fixes, multiplies by runtime strides,
+stack traffic from spilled registers), the costliest straight-line blocks and the most
+mispredicted branches.
 
 usage (repository root, after make install; needs valgrind and objdump):
     .venv/bin/python benchmarks/profile_grid.py [--episodes 20000] [--every 2] [--top 20]
+                                                [--scenario f] [--algorithm double]
 The kernel is compiled natively first (valgrind's emulated CPU would change the target, so
 both runs pin the host CPU name and features), in a private cache under the output folder.
 """
@@ -37,8 +39,8 @@ def _readable(address: int) -> int:
     raise SystemExit(f"{address:#x} is in no mapping of this process")
 
 
-def run_kernel(out: Path, episodes: int, every: int) -> None:
-    """Inside the (profiled) process: dump train_run's code and address, then train."""
+def run_kernel(out: Path, episodes: int, every: int, scenario: str, algorithm: str) -> None:
+    """Inside the (profiled) process: dump the kernel's code and address, then train."""
     import numpy as np
 
     from minibots.bench import _config
@@ -46,15 +48,16 @@ def run_kernel(out: Path, episodes: int, every: int) -> None:
     from minibots.training import start_state
     from minibots.world import build_rules, build_world_for
 
-    cfg = _config("f", "double", 1, max(episodes, 10), every)
+    cfg = _config(scenario, algorithm, 1, max(episodes, 10), every)
     state = start_state(cfg)
     world, rules = build_world_for(cfg), build_rules(cfg)
     counters = np.zeros(3, np.int64)
-    learning.train_run(state.q[0], state.rng[0], world, rules, 0, 0, counters)
-    overload = next(iter(learning.train_run.overloads.values()))
+    kernel = learning.train_run_for(state.q.shape[1])
+    kernel(state.q[0], state.rng[0], world, rules, 0, 0, counters)
+    overload = next(iter(kernel.overloads.values()))
     address = overload.library.get_pointer_to_function(overload.fndesc.llvm_func_name)
     (out / "code.bin").write_bytes(ctypes.string_at(address, _readable(address)))
-    learning.train_run(state.q[0], state.rng[0], world, rules, 0, episodes, counters)
+    kernel(state.q[0], state.rng[0], world, rules, 0, episodes, counters)
     (out / "kernel.txt").write_text(f"{address:#x} {counters[0]}\n")
 
 
@@ -114,7 +117,7 @@ def report(out: Path, top: int) -> None:
             rows.append((a, costs.get(a, 0) / robot_steps, m.group(2), m.group(3)))
     total = sum(r[1] for r in rows)
     missed = sum(mispredicts.values()) / robot_steps
-    print(f"{robot_steps:,} robot-steps; per robot-step in train_run: {total:.0f} "
+    print(f"{robot_steps:,} robot-steps; per robot-step in the kernel: {total:.0f} "
           f"instructions, {missed:.2f} mispredicted conditional branches (callgrind's "
           f"simple predictor; a real one misses fewer loop exits)")
     for name, test in CLASSES.items():
@@ -145,13 +148,15 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=20_000)
     parser.add_argument("--every", type=int, default=2, help="train.epsilon.every")
     parser.add_argument("--top", type=int, default=20)
+    parser.add_argument("--scenario", default="f", help="a-f or single")
+    parser.add_argument("--algorithm", default="double", help="single, double or double_paper")
     parser.add_argument("--out", type=Path, help="folder for the dumps (default: a temp dir)")
     parser.add_argument("--inside", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     out = args.out or Path(tempfile.mkdtemp(prefix="profile_grid_"))
     out.mkdir(parents=True, exist_ok=True)
     if args.inside:
-        run_kernel(out, args.episodes, args.every)
+        run_kernel(out, args.episodes, args.every, args.scenario, args.algorithm)
         return
     from llvmlite import binding
 
@@ -159,7 +164,8 @@ def main() -> None:
     env = dict(os.environ, NUMBA_CPU_NAME=binding.get_host_cpu_name(),
                NUMBA_CPU_FEATURES=binding.get_host_cpu_features().flatten(),
                NUMBA_CACHE_DIR=str(out / "numba_cache"), NUMBA_NUM_THREADS="1")
-    inside = [sys.executable, __file__, "--inside", "--out", str(out)]
+    inside = [sys.executable, __file__, "--inside", "--out", str(out),
+              "--scenario", args.scenario, "--algorithm", args.algorithm]
     subprocess.run(inside + ["--episodes", "0"], check=True, env=env)   # compile natively
     subprocess.run(["valgrind", "--tool=callgrind", "--smc-check=all-non-file",
                     "--cache-sim=no", "--branch-sim=yes", "--dump-instr=yes",

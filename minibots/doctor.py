@@ -10,8 +10,10 @@ from collections.abc import Iterator
 
 CORE = ("numpy", "numba", "llvmlite", "pandas", "matplotlib", "typer", "pyyaml")
 OPTIONAL = {"pettingzoo": "envs", "gymnasium": "envs", "dask": "dist", "distributed": "dist"}
-# The compiled training entry points; when their cache entries exist a start is warm.
-ENTRY_POINTS = ("learning.train_chunk", "learning.evaluate_runs")
+# The compiled training entry points of the lone robot and of four robots (other robot
+# counts have one more, learning.train_chunk); when their cache entries exist a start is warm.
+ENTRY_POINTS = ("learning.train_chunk_one", "learning.train_chunk_four",
+                "learning.evaluate_runs")
 
 
 def _version(package: str) -> str | None:
@@ -70,5 +72,6 @@ def _tiny_training() -> None:
     from .config import from_dict
     from .training import train
 
-    train(from_dict({"scenario": "single", "train": {"runs": 1, "episodes": 2},
-                     "eval": {"episodes": 1, "curve_points": 0}}))
+    for scenario in ("single", "a"):
+        train(from_dict({"scenario": scenario, "train": {"runs": 1, "episodes": 2},
+                         "eval": {"episodes": 1, "curve_points": 0}}))

@@ -446,8 +446,8 @@ def kernel_train(config):
     for r in range(runs):
         q = np.zeros((world.cell.shape[0], world.n_states, tables, grid.N_ACTIONS))
         counters = np.zeros(3, np.int64)
-        learning.train_run(q, states[r], world, rules, 0, config.train.episodes,
-                           counters)
+        learning.train_run_for(q.shape[0])(q, states[r], world, rules, 0,
+                                           config.train.episodes, counters)
         assert counters[2] == 0
         out.append((q, int(counters[0]), int(counters[1]), states[r]))
     return out

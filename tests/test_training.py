@@ -7,7 +7,7 @@ import pytest
 from minibots import seeding
 from minibots.config import from_dict
 from minibots.kernels.grid import N_ACTIONS
-from minibots.kernels.learning import train_chunk
+from minibots.kernels.learning import train_chunk, train_chunk_for
 from minibots.training import train
 from minibots.training.state import curve_episodes
 from minibots.world import build_rules, build_world_for
@@ -19,16 +19,29 @@ TINY = {"scenario": "f", "train": {"episodes": 3000, "runs": 4, "seed": 7,
         "eval": {"episodes": 50, "curve_points": 0}}
 
 
-def tables_in_chunks(cfg, bounds):
-    """Train with train_chunk called on the given episode boundaries."""
+def tables_in_chunks(cfg, bounds, kernel=None):
+    """Train with the training kernel of the robot count (or ``kernel``) called on the
+    given episode boundaries."""
     world, rules = build_world_for(cfg), build_rules(cfg)
     t = cfg.train
     q = np.zeros((t.runs, len(cfg.scenario.goals), world.n_states, 2, N_ACTIONS))
     rng = seeding.states(t.seed, t.runs)
     counters = np.zeros((t.runs, 3), np.int64)
+    kernel = kernel or train_chunk_for(len(cfg.scenario.goals))
     for lo, hi in zip(bounds[:-1], bounds[1:]):
-        train_chunk(q, rng, world, rules, lo, hi, counters)
+        kernel(q, rng, world, rules, lo, hi, counters)
     return q, counters
+
+
+@pytest.mark.parametrize("scenario", ["single", "f"])
+def test_the_kernels_compiled_for_a_robot_count_train_as_the_general_one(scenario):
+    cfg = from_dict({**TINY, "scenario": scenario})
+    assert train_chunk_for(len(cfg.scenario.goals)) is not train_chunk
+    general, c1 = tables_in_chunks(cfg, [0, 3000], train_chunk)
+    specific, c2 = tables_in_chunks(cfg, [0, 3000])
+    assert np.array_equal(general, specific)
+    assert np.array_equal(c1, c2)
+    assert np.abs(specific).sum() > 0
 
 
 def test_same_seed_same_tables_for_any_thread_count():
@@ -113,4 +126,4 @@ def test_compiled_kernels_are_cached_on_disk():
 
     train(from_dict({**TINY, "train": {**TINY["train"], "episodes": 10, "runs": 1}}))
     index = {p.name.split("-")[0] for p in minibots.kernels.CACHE_DIR.rglob("*.nbi")}
-    assert {"learning.train_chunk", "learning.evaluate_runs"} <= index
+    assert {"learning.train_chunk_four", "learning.evaluate_runs"} <= index

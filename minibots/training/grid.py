@@ -10,7 +10,7 @@ import numpy as np
 from ..config import Config
 from ..errors import MinibotsError
 from ..kernels.grid import Rules, World
-from ..kernels.learning import STAT_COLUMNS, evaluate_runs, train_chunk
+from ..kernels.learning import STAT_COLUMNS, evaluate_runs, train_chunk_for
 from ..world import build_rules, build_world_for
 from .state import TrainResult, stats_to_rows
 
@@ -33,11 +33,12 @@ class GridBackend:
         self.world, self.rules = build_world_for(config), build_rules(config)
         self.chunk_seconds = chunk_seconds
         self.chunk = 256
+        self.train_chunk = train_chunk_for(self.world.cell.shape[0])
 
     def ready(self, result: TrainResult) -> None:
         """Compile (or load from the cache) the kernels with calls that do no work, so the
         training clock, and the throughput it reports, leave them out."""
-        train_chunk(result.q, result.rng, self.world, self.rules, 0, 0, result.counters)
+        self.train_chunk(result.q, result.rng, self.world, self.rules, 0, 0, result.counters)
         evaluate_runs(result.q[:0], result.rng[:0], self.world, self.rules, 0,
                       np.zeros((0, len(STAT_COLUMNS))))
 
@@ -49,7 +50,8 @@ class GridBackend:
         """Train every run on episodes [done, upto); the chunk adapts to the time it took
         (growing at most 4x at a time). ``tick`` is not called: a chunk is short."""
         tic = time.perf_counter()
-        train_chunk(result.q, result.rng, self.world, self.rules, done, upto, result.counters)
+        self.train_chunk(result.q, result.rng, self.world, self.rules, done, upto,
+                         result.counters)
         if result.counters[:, 2].any():
             raise MinibotsError("could not draw start positions satisfying scenario.starts")
         elapsed = time.perf_counter() - tic
