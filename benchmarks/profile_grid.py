@@ -12,6 +12,7 @@ mispredicted branches.
 usage (repository root, after make install; needs valgrind and objdump):
     .venv/bin/python benchmarks/profile_grid.py [--episodes 20000] [--every 2] [--top 20]
                                                 [--scenario f] [--algorithm double]
+                                                [--set KEY=VALUE ...]
 The kernel is compiled natively first (valgrind's emulated CPU would change the target, so
 both runs pin the host CPU name and features), in a private cache under the output folder.
 """
@@ -39,16 +40,19 @@ def _readable(address: int) -> int:
     raise SystemExit(f"{address:#x} is in no mapping of this process")
 
 
-def run_kernel(out: Path, episodes: int, every: int, scenario: str, algorithm: str) -> None:
+def run_kernel(out: Path, episodes: int, every: int, scenario: str, algorithm: str,
+               overrides: list[str]) -> None:
     """Inside the (profiled) process: dump the kernel's code and address, then train."""
     import numpy as np
 
     from minibots.bench import _config
+    from minibots.config import apply_overrides, from_dict, to_dict
     from minibots.kernels import learning
     from minibots.training import start_state
     from minibots.world import build_rules, build_world_for
 
     cfg = _config(scenario, algorithm, 1, max(episodes, 10), every)
+    cfg = from_dict(apply_overrides(to_dict(cfg), overrides))
     state = start_state(cfg)
     world, rules = build_world_for(cfg), build_rules(cfg)
     counters = np.zeros(3, np.int64)
@@ -150,13 +154,16 @@ def main() -> None:
     parser.add_argument("--top", type=int, default=20)
     parser.add_argument("--scenario", default="f", help="a-f or single")
     parser.add_argument("--algorithm", default="double", help="single, double or double_paper")
+    parser.add_argument("--set", dest="overrides", action="append", default=[],
+                        help="a config key, as minibots train --set (e.g. a reading)")
     parser.add_argument("--out", type=Path, help="folder for the dumps (default: a temp dir)")
     parser.add_argument("--inside", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     out = args.out or Path(tempfile.mkdtemp(prefix="profile_grid_"))
     out.mkdir(parents=True, exist_ok=True)
     if args.inside:
-        run_kernel(out, args.episodes, args.every, args.scenario, args.algorithm)
+        run_kernel(out, args.episodes, args.every, args.scenario, args.algorithm,
+                   args.overrides)
         return
     from llvmlite import binding
 
@@ -165,7 +172,8 @@ def main() -> None:
                NUMBA_CPU_FEATURES=binding.get_host_cpu_features().flatten(),
                NUMBA_CACHE_DIR=str(out / "numba_cache"), NUMBA_NUM_THREADS="1")
     inside = [sys.executable, __file__, "--inside", "--out", str(out),
-              "--scenario", args.scenario, "--algorithm", args.algorithm]
+              "--scenario", args.scenario, "--algorithm", args.algorithm,
+              *(f"--set={o}" for o in args.overrides)]
     subprocess.run(inside + ["--episodes", "0"], check=True, env=env)   # compile natively
     subprocess.run(["valgrind", "--tool=callgrind", "--smc-check=all-non-file",
                     "--cache-sim=no", "--branch-sim=yes", "--dump-instr=yes",

@@ -61,7 +61,7 @@ def report(warm: bool = False) -> Iterator[str]:
         yield (f"threading layer: chosen at the first parallel run (configured: "
                f"{numba.config.THREADING_LAYER})")
     state = "warm" if len(cached) == len(ENTRY_POINTS) else (
-        "cold: the first training compiles the kernels (about 20 s; "
+        "cold: the first training compiles the kernels (about 40 s; "
         "`minibots doctor --warm` does it now)")
     yield f"kernel cache: {folder} ({state})"
     if stale:
