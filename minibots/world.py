@@ -185,7 +185,8 @@ def _check_satisfiable(candidates, min_spacing2: int, min_spacing_cm: float) -> 
         return
     rng = np.random.default_rng(0)
     pools = [np.array(c) for c in candidates]
-    left, batch = MAX_START_DRAWS, 64   # a satisfiable rule passes in the first few
+    # Batches of 256, 1024, ... placements: a satisfiable rule passes in the first.
+    left, batch = MAX_START_DRAWS, 64
     while left > 0:
         batch = min(left, batch * 4)
         pts = np.stack([p[rng.integers(len(p), size=batch)] for p in pools], axis=1)

@@ -2,11 +2,11 @@
 
 Three layers: ``run_episode`` is the unit of work (one episode of one run, learning or
 greedy), ``train_run`` / ``evaluate_run`` loop over one run's episodes, and
-``train_chunk`` / ``evaluate_runs`` ``prange`` over runs. Training has a copy of its loop
-compiled for one robot and one for four (``train_chunk_for``), the same source with the
-robot count a constant. Each run owns its tables ``q[r]``
-(robots, states, tables, actions), its generator ``rng[r]`` and its episode buffers, so
-results are identical for any thread count and chunking.
+``train_chunk`` / ``evaluate_runs`` ``prange`` over runs. Training also has its loop
+compiled for one robot and for four (``train_chunk_for``): the same source, the robot count
+a constant. Each run owns its tables ``q[r]`` (robots, states, tables, actions), its
+generator ``rng[r]`` and its episode buffers, so results are identical for any thread count
+and chunking.
 
 Random draws, in order, per joint step: for each unparked robot in index order its action
 (if epsilon > 0, one 64-bit draw: exploring when its top 53 bits as a uniform in [0, 1)
@@ -267,7 +267,7 @@ def _columns(scratch):
 @njit(**INLINE_JIT)
 def _train_episodes(q, rng, world, rules, first_episode, last_episode, counters, robots):
     """train_run's loop for ``robots`` robots (q.shape[0]). Where it is a literal, LLVM
-    unrolls every loop over the robots and keeps their scratch in registers."""
+    unrolls every loop over the robots."""
     buf = _columns(stack_scratch(robots))
     for e in range(first_episode, last_episode):
         flags, success, steps, _, _ = run_episode(
@@ -323,8 +323,8 @@ def train_chunk_four(q, rng, world, rules, first_episode, last_episode, counters
 
 
 def train_run_for(robots: int):
-    """The serial training kernel for ``robots`` robots: one compiled for that count (a
-    fifth to a quarter faster), else train_run. Each compiles (or loads) on first use."""
+    """The serial training kernel for ``robots`` robots: one compiled for that count (5-25 %
+    faster), else train_run. Each compiles (or loads) on first use."""
     return {1: train_run_one, 4: train_run_four}.get(robots, train_run)
 
 
