@@ -322,15 +322,19 @@ def train_chunk_four(q, rng, world, rules, first_episode, last_episode, counters
         train_run_four(q[r], rng[r], world, rules, first_episode, last_episode, counters[r])
 
 
+# The robot counts with kernels of their own: (serial, parallel) training kernel.
+_COMPILED_FOR = {1: (train_run_one, train_chunk_one), 4: (train_run_four, train_chunk_four)}
+
+
 def train_run_for(robots: int):
     """The serial training kernel for ``robots`` robots: one compiled for that count (5-25 %
     faster), else train_run. Each compiles (or loads) on first use."""
-    return {1: train_run_one, 4: train_run_four}.get(robots, train_run)
+    return _COMPILED_FOR.get(robots, (train_run, train_chunk))[0]
 
 
 def train_chunk_for(robots: int):
     """The parallel training kernel for ``robots`` robots, as train_run_for."""
-    return {1: train_chunk_one, 4: train_chunk_four}.get(robots, train_chunk)
+    return _COMPILED_FOR.get(robots, (train_run, train_chunk))[1]
 
 
 @njit(**INLINE_JIT)
