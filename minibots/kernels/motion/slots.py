@@ -40,7 +40,7 @@ from ...rules import MOVE_CAUSES
 from ..grid import (ACTION_DX, ACTION_DY, COLLISION, OFF_BOARD, STEP_LIMIT, _counts, cell_outcome,
                     draw_starts, encode_state, epsilon_at, step_reward)
 from ..learning import STAT_COLUMNS, choose_action, tally, update
-from ..options import INLINE_JIT, JIT
+from ..options import INLINE_JIT, JIT, SERIAL_JIT
 from ..rng import uniform
 
 # Per-run statistics: learning.STAT_COLUMNS, these sums over successful episodes, then the
@@ -205,9 +205,10 @@ def _start_slot(world, rules, geo, rng, s, r, p):
     return True
 
 
-@njit(**INLINE_JIT)
+@njit(**SERIAL_JIT)
 def begin_run(q, world, rules, geo, rng, s, r, last_episode, learn, moving, counters):
-    """begin_decisions for run r alone (q, rng, counters: that run's); the live slots."""
+    """begin_decisions for run r alone (q, rng, counters: that run's); the live slots.
+    Compiled on its own, not inlined: begin_decisions and surrogate_play share it."""
     slots, n = s.x.shape[1], s.x.shape[2]
     live = 0
     for p in range(slots):
@@ -335,10 +336,10 @@ def check_decisions(world, rules, geo, s, moving, x_m, y_m, elapsed_s):
     return still
 
 
-@njit(**INLINE_JIT)
+@njit(**SERIAL_JIT)
 def end_run(q, world, rules, geo, rng, s, r, learn, counters, stats):
     """end_decisions for run r alone (q, rng, counters, stats: that run's); the number of
-    its episodes that ended."""
+    its episodes that ended. Compiled on its own, shared like begin_run."""
     slots, n = s.x.shape[1], s.x.shape[2]
     ended = 0
     for p in range(slots):

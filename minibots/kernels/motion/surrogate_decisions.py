@@ -155,10 +155,11 @@ def _horizon(world, rules, geo, s, f, m, r, p, limit):
     return max(h, 0)
 
 
-@njit(**INLINE_JIT)
+@njit(**SERIAL_JIT)
 def decide_run(world, rules, geo, s, checks, f, m, r):
     """surrogate_decision for run r alone (it touches only run r's robots); an advance
-    spans at most m.max_h check intervals."""
+    spans at most m.max_h check intervals. Compiled on its own, not inlined:
+    surrogate_decision and play_run share it (inlined, each compiled it again)."""
     srng, active3, rates, chi, x, y = f.rng, f.active3, f.rates, f.chi, f.x, f.y
     psi, cpsi, spsi, mode, moved = f.psi, f.cpsi, f.spsi, f.mode, f.moved
     p, lo, hi, reverse, max_h = m.p, m.lo, m.hi, m.reverse, m.max_h
