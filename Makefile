@@ -24,8 +24,8 @@ demo: $(STAMP)  ## Train scenario a (8 runs, 20,000 episodes), print Table 2, dr
 	$(BIN)/minibots plot curves runs/demo --out runs/demo_curves.png
 	$(BIN)/minibots plot trajectories runs/demo --out runs/demo_trajectories.png
 
-test: $(STAMP)  ## Run the test suite without the slow reproduction checks
-	$(BIN)/pytest -m "not slow" -q
+test: $(STAMP)  ## Run the test suite without the slow reproduction checks, one worker per core
+	$(BIN)/pytest -m "not slow" -q -n auto
 
 test-fast: $(STAMP)  ## The edit-run loop: every unit test and the quick kernel and cli ones (under a minute)
 	$(BIN)/pytest -m "(unit or fast) and not slow" -q
