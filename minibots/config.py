@@ -157,6 +157,11 @@ class Motion:
     move_timeout_s: float = documented(
         "action cell: a joint step ends after this long (s); the robots not arrived fail "
         "with cause stalled", "positive", default=60.0)
+    zone_check: Literal["region", "nearest_point"] = documented(
+        "surrogate / ode: when a centre is in the zone. region: inside the rectangle the "
+        "zone's lattice points span (physics.md 8-9); nearest_point: its nearest lattice "
+        "point is a zone point, a reading that forbids the midpoint of a diagonal the grid "
+        "allows past the zone's corner (docs/motion.md, 'The zone rule')", default="region")
     board_margin_cm: float = documented(
         "off board when a centre leaves [-margin, board_cm + margin]: robots start on the "
         "board's edge and their centre wobbles by microns while they turn in place",

@@ -19,11 +19,11 @@ OFF_BOARD, IN_ZONE, ON_OTHER_GOAL, COLLISION, STEP_LIMIT = 1, 2, 4, 8, 16
 CAUSES = (("off_board", OFF_BOARD), ("zone", IN_ZONE), ("other_goal", ON_OTHER_GOAL),
           ("collision", COLLISION), ("step_limit", STEP_LIMIT))
 # Cell moves (physics.md 9) add the failures only continuous motion sees: centres within
-# a body diameter, or a centre in the zone or off the board, during a move the grid step
-# allows; and a move not finished within motion.move_timeout_s.
-STALLED, COLLISION_IN_MOVE, ZONE_IN_MOVE = 32, 64, 128
+# a body diameter, a centre in the zone, or a centre off the board, during a move the grid
+# step allows; and a move not finished within motion.move_timeout_s.
+STALLED, COLLISION_IN_MOVE, ZONE_IN_MOVE, OFF_BOARD_IN_MOVE = 32, 64, 128, 256
 MOVE_CAUSES = (("collision_in_move", COLLISION_IN_MOVE), ("zone_in_move", ZONE_IN_MOVE),
-               ("stalled", STALLED))
+               ("off_board_in_move", OFF_BOARD_IN_MOVE), ("stalled", STALLED))
 # The order in which tables and CSVs list the causes: the most frequent first.
 REPORTED_CAUSES = ("collision", "zone", "off_board", "other_goal", "step_limit")
 

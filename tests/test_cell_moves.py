@@ -105,21 +105,98 @@ def test_robots_crossing_in_a_step_collide_in_the_move_although_the_grid_allows_
     assert result.terminated.all() and list(result.reward) == [-1000.0, -1000.0]
 
 
-def test_the_zone_under_a_diagonal_move_fails_it_in_the_move():
-    """A diagonal move (10, 9) -> (11, 10) passes over one of its side points, (11, 9) or
-    (10, 10) (its centre's nearest lattice point on the way): with that one in the zone the
-    grid allows the move, the robot fails zone_in_move; with the other, it arrives."""
-    failed = []
-    for side in ([11, 9], [10, 10]):
-        scenario = {"name": "corner", "board_cm": 30,
-                    "zone": {"x": [side[0]] * 2, "y": [side[1]] * 2},
-                    "goals": [[2, 2]], "starts": [{"x": 10, "y": 9}]}
-        grid = Game(from_dict({"scenario": scenario}))
-        grid.reset(np.random.default_rng(0), starts=[[10, 9]])
-        assert not grid.step(np.array([1])).terminated.any()
-        game, result = one_step(cell_config(scenario), [[10, 9]], [1])
-        failed.append(int(game.slots.fail[0, 0, 0]))
-    assert sorted(failed) == [0, ZONE_IN_MOVE]
+PAPER_ZONE = {"x": [12, 18], "y": [12, 18]}
+# Two moves ending with the diagonal (11, 12) -> (12, 11) past the zone's corner (12, 12),
+# a move the grid allows: after a move east the robot's centre passes the midpoint on the
+# corner's side, after a move south on the other (the shipped calibration: 128 of 128
+# samples each way).
+CORNER_HISTORIES = {"east": ([10, 12], 0, 0), "south": ([11, 13], 270, 6)}
+
+
+def corner_scenario(start):
+    return {"name": "corner", "board_cm": 30, "zone": PAPER_ZONE, "goals": [[2, 2]],
+            "starts": [{"x": start[0], "y": start[1]}]}
+
+
+@pytest.mark.parametrize("model", ["ode", "surrogate"])
+@pytest.mark.parametrize("zone_check", ["region", "nearest_point"])
+@pytest.mark.parametrize("history", ["east", "south"])
+def test_the_diagonal_past_the_zone_corner(model, zone_check, history):
+    """Under the region rule the move arrives whatever side of the midpoint the centre
+    takes; under nearest_point it fails zone_in_move exactly when the centre passes on the
+    corner's side (after the move east), the same under ode and the surrogate."""
+    start, heading, first = CORNER_HISTORIES[history]
+    grid = Game(from_dict({"scenario": corner_scenario(start)}))
+    grid.reset(np.random.default_rng(0), starts=[start])
+    assert not any(grid.step(np.array([a])).terminated.any() for a in (first, 7))
+    cfg = cell_config(corner_scenario(start), robot=QUIET if model == "ode" else {},
+                      model=model, heading=heading, zone_check=zone_check)
+    game, result = one_step(cfg, [start], [first])
+    assert game.slots.fail[0, 0, 0] == 0 and not result.terminated[0]
+    result = game.step(np.array([7]))
+    fails = zone_check == "nearest_point" and history == "east"
+    assert int(game.slots.fail[0, 0, 0]) == (ZONE_IN_MOVE if fails else 0)
+    assert bool(result.terminated[0]) == fails
+    if not fails:
+        assert game.info(0)["position"] == (12, 11)
+
+
+def _around_the_zone(x0=12, x1=18):
+    """Every lattice move between two points outside the paper's zone that starts next to
+    it: (start, action)."""
+    from minibots.rules import ACTION_DX, ACTION_DY
+
+    def outside(x, y):
+        return not (x0 <= x <= x1 and y0 <= y <= y1) and 0 <= x <= 30 and 0 <= y <= 30
+    y0, y1 = x0, x1
+    ring = [(x, y) for x in range(x0 - 1, x1 + 2) for y in range(y0 - 1, y1 + 2)
+            if outside(x, y)]
+    return [((x, y), a) for x, y in ring for a in range(8)
+            if outside(x + ACTION_DX[a], y + ACTION_DY[a])]
+
+
+@pytest.mark.parametrize("zone_check, touching", [("region", 0), ("nearest_point", 8)])
+def test_the_surrogate_s_path_meets_the_zone_only_under_nearest_point(zone_check, touching):
+    """Over every move between two points outside the zone that starts next to it, and
+    either side of a diagonal: under the region rule no drawn path enters the zone; under
+    nearest_point the 8 diagonals past a corner do, on their corner's side only."""
+    from minibots.kernels.motion.move_surrogate import zone_entry
+
+    cfg = cell_config(corner_scenario([11, 12]), robot={}, model="surrogate",
+                      zone_check=zone_check)
+    world, geo = build_world_for(cfg), lockstep.geometry(cfg)
+    moves = _around_the_zone()
+    hits = [(start, a) for start, a in moves
+            if zone_entry(world, geo, 0, start[0], start[1], a, 1.0) < math.inf
+            or zone_entry(world, geo, 0, start[0], start[1], a, -1.0) < math.inf]
+    assert len(moves) == 176 and len(hits) == touching
+    for (x, y), a in hits:
+        sides = [zone_entry(world, geo, 0, x, y, a, side) < math.inf for side in (1.0, -1.0)]
+        assert sorted(sides) == [False, True]
+
+
+def _in_paper_zone(x, y):
+    return 12 <= x <= 18 and 12 <= y <= 18
+
+
+def test_noisy_ode_moves_past_the_zone_corners_never_fail_in_the_zone():
+    """The default robot (noise on), under the region rule: the 8 diagonals past the
+    zone's corners (one side point in the zone), each after a straight move from either
+    side, all arrive: the centre keeps 7 mm from the zone's rectangle."""
+    from minibots.rules import ACTION_DX, ACTION_DY
+
+    cases = [((x, y), a) for (x, y), a in _around_the_zone() if a % 2
+             and _in_paper_zone(x + ACTION_DX[a], y) != _in_paper_zone(x, y + ACTION_DY[a])]
+    assert len(cases) == 8
+    for k, ((x, y), a) in enumerate(cases):
+        for b in ((a - 1) % 8, (a + 1) % 8):      # the straight moves that end at (x, y)
+            start = [int(x - ACTION_DX[b]), int(y - ACTION_DY[b])]
+            cfg = cell_config(corner_scenario(start), robot=NOISY, heading=45 * b)
+            game, _ = one_step(cfg, [start], [b], seed=k)
+            assert game.slots.fail[0, 0, 0] == 0
+            game.step(np.array([a]))
+            assert game.slots.fail[0, 0, 0] == 0, ((x, y), a, b)
+            assert game.info(0)["position"] == (x + ACTION_DX[a], y + ACTION_DY[a])
 
 
 def goal_seeking_policy(world, runs, seed=0):
@@ -416,3 +493,26 @@ def test_the_move_surrogate_agrees_with_ode_on_duration_and_arrival(situation):
     assert abs(ode_mean - sur_mean) <= bound_s, (ode_mean, ode_se, sur_mean, sur_se, cal_se)
     bound = 4.0 * math.sqrt(rate_se(ode_ok)**2 + rate_se(sur_ok)**2 + rate_se(cal_arrived)**2)
     assert abs(ode_ok.mean() - sur_ok.mean()) <= bound, (ode_ok.mean(), sur_ok.mean())
+
+
+@pytest.mark.parametrize("algorithm", ["single", "double"])
+def test_training_under_cell_moves_learns_the_grid_s_tables_when_every_move_arrives(
+        monkeypatch, algorithm):
+    """The motion models' Q update against the grid's: under the surrogate with a
+    calibration whose every move arrives (1 s, no stalls) and a fixed start heading, a
+    cell move is a lattice step, so training scenario a (one episode at a time per run)
+    draws and learns exactly what the grid trainer does, table for table."""
+    from minibots.motion import move_surrogate
+    from minibots.training import train
+
+    base = {"scenario": "a", "algorithm": algorithm, "eval": {"episodes": 10},
+            "train": {"episodes": 300, "runs": 2, "parallel_episodes": 1, "seed": 3}}
+    grid = train(from_dict(base))
+    cfg = from_dict({**base, "motion": {"model": "surrogate", "action": "cell",
+                                        "initial_heading": 0}})
+    doc = _calibration(cfg, 1.0)
+    monkeypatch.setattr(move_surrogate, "_load", lambda path: doc)
+    moved = train(cfg)
+    assert np.count_nonzero(grid.q) > 1000
+    np.testing.assert_array_equal(moved.q, grid.q)
+    np.testing.assert_array_equal(moved.counters, grid.counters)

@@ -52,7 +52,10 @@ def geometry(config: Config) -> Geometry:
     m = config.motion
     board = float(config.scenario.board_cm)
     random = m.initial_heading == "random"
+    (x_lo, x_hi), (y_lo, y_hi) = config.scenario.zone["x"], config.scenario.zone["y"]
     return Geometry(board_lo=-m.board_margin_cm, board_hi=board + m.board_margin_cm,
+                    zone_region=m.zone_check == "region", zone_x_lo=float(x_lo),
+                    zone_x_hi=float(x_hi), zone_y_lo=float(y_lo), zone_y_hi=float(y_hi),
                     diagonal_cm=board * math.sqrt(2.0),
                     decision_s=float(decision_seconds(config)), check_s=float(m.check_s),
                     random_heading=random,

@@ -4,8 +4,9 @@ An action moves a robot from the lattice point it stands on (``Slots.xi, yi``) t
 neighbouring one (``Slots.tx, ty``, set by ``kernels.begin_decisions``). While the motion
 model drives the robots there, ``aim`` points every moving robot's commanded heading at its
 target every motion.steer_s, and ``check_moves`` runs after every check interval:
-arrival within motion.arrive_mm (the robot stops and waits), the zone or the board's edge
-under the centre, centres within a body diameter (any counted pair), and the timeout
+arrival within motion.arrive_mm (the robot stops and waits), the centre in the zone
+(``slots.in_zone``, motion.zone_check) or off the board, centres within a body diameter
+(any counted pair), and the timeout
 (``stalled``). A failure stops every robot of its episode. ``end_moves`` then scores the
 step with the grid's own joint step on the lattice points (``grid.joint_step``: state,
 d_i, g_i, reward with its step length, arrival, termination), adding the failures the grid
@@ -18,13 +19,12 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..grid import (COLLISION, IN_ZONE, OFF_BOARD, SQRT2, ZONE,
-                            encode_state, joint_step)
+from ..grid import COLLISION, IN_ZONE, OFF_BOARD, SQRT2, encode_state, joint_step
 from ..options import INLINE_JIT, JIT, PARALLEL_JIT
 from ..physics.dynamics import advance_robot
 from ...physics.layout import C_CHI
-from ...rules import COLLISION_IN_MOVE, STALLED, ZONE_IN_MOVE
-from .slots import close_step, learn_step, mark_collisions, nearest_point, take_centres
+from ...rules import COLLISION_IN_MOVE, OFF_BOARD_IN_MOVE, STALLED, ZONE_IN_MOVE
+from .slots import close_step, in_zone, learn_step, mark_collisions, off_board, take_centres
 
 
 @njit(**JIT)
@@ -56,10 +56,10 @@ def check_move_slot(world, rules, geo, s, moving, x_m, y_m, r, p, elapsed_s, tim
             moving[r, p, i] = False
             s.arrive_s[r, p, i] = s.clock_s[r, p] + elapsed_s
             continue
-        if not (geo.board_lo <= nx <= geo.board_hi and geo.board_lo <= ny <= geo.board_hi):
+        if off_board(geo, nx, ny):
             s.fail[r, p, i] |= OFF_BOARD
             failed = True
-        elif world.cell[i, nearest_point(nx, world.size), nearest_point(ny, world.size)] == ZONE:
+        elif in_zone(world, geo, i, nx, ny):
             s.fail[r, p, i] |= IN_ZONE
             failed = True
     failed |= mark_collisions(world, rules, s, r, p)
@@ -78,8 +78,9 @@ def check_moves(world, rules, geo, s, moving, x_m, y_m, elapsed_s, timed_out):
     """Checks after a check interval of a joint step: x_m, y_m (runs, slots, robots) are
     the motion model's centres in m, elapsed_s the time into the step, timed_out whether
     it is motion.move_timeout_s. Adds the travelled distance (chords between checks); a
-    robot within arrive_cm of its target stops; a centre off the board or on a zone point,
-    or two counted centres within a body diameter, fail the robot and stop its episode;
+    robot within arrive_cm of its target stops; a centre off the board or in the zone
+    (in_zone), or two counted centres within a body diameter, fail the robot and stop its
+    episode;
     at the timeout the robots still moving fail with STALLED. Returns the number of robots
     still moving."""
     runs, slots, n = s.x.shape
@@ -138,9 +139,10 @@ def _in_move(seen, grid):
     extra = seen & STALLED
     if (seen & COLLISION) and not (grid & COLLISION):
         extra |= COLLISION_IN_MOVE
-    for cause in (IN_ZONE, OFF_BOARD):
-        if (seen & cause) and not (grid & cause):
-            extra |= ZONE_IN_MOVE
+    if (seen & IN_ZONE) and not (grid & IN_ZONE):
+        extra |= ZONE_IN_MOVE
+    if (seen & OFF_BOARD) and not (grid & OFF_BOARD):
+        extra |= OFF_BOARD_IN_MOVE
     return extra
 
 

@@ -5,9 +5,9 @@ tables (``motion.move_calibration``). Its centre waits until the departure and m
 along the straight segment to the target at a constant pace until the duration. The
 checks of ``cells.check_moves`` are solved in closed form instead of stepped: the first
 time two counted centres come within a body diameter (piecewise-linear relative motion: a
-quadratic per piece), the halfway point of a move onto a zone point or of a diagonal whose
-passed side cell is a zone point, leaving the board, and the timeout; each counts at the
-first check instant at or after it, as ode sees it.
+quadratic per piece), the centre entering the zone (``zone_entry``, under either
+motion.zone_check), leaving the board, and the timeout; each counts at the first check
+instant at or after it, as ode sees it.
 """
 
 import math
@@ -101,6 +101,45 @@ def _at_check(t, check_s):
 
 
 @njit(**INLINE_JIT)
+def _narrow(lo, hi, s, u, a, b):
+    """[lo, hi] narrowed to the fractions f with a <= s + u f <= b (empty: lo > hi)."""
+    if u == 0.0:
+        return (lo, hi) if a <= s <= b else (1.0, 0.0)
+    f0, f1 = (a - s) / u, (b - s) / u
+    return max(lo, min(f0, f1)), min(hi, max(f0, f1))
+
+
+@njit(**INLINE_JIT)
+def zone_entry(world, geo, i, xi, yi, a, side):
+    """Fraction of the way at which robot i's move a from lattice point (xi, yi) puts its
+    centre in the zone, else inf. Region rule: where the segment enters the zone's closed
+    rectangle before the robot stops, arrive_cm short of its target (so a move onto the
+    zone's edge fails in the grid's step, as under ode). nearest_point rule: halfway, on a
+    move onto a zone point or a diagonal whose passed side point (``side``: +1 left, -1
+    right, as calibrated) is one."""
+    dx, dy = ACTION_DX[a], ACTION_DY[a]
+    if geo.zone_region:
+        length = math.hypot(dx, dy)
+        lo, hi = _narrow(0.0, 1.0 - geo.arrive_cm / length, xi, dx, geo.zone_x_lo,
+                         geo.zone_x_hi)
+        lo, hi = _narrow(lo, hi, yi, dy, geo.zone_y_lo, geo.zone_y_hi)
+        return lo if lo <= hi else NO_EVENT
+    tx, ty = xi + dx, yi + dy
+    if 0 <= tx < world.size and 0 <= ty < world.size and world.cell[i, tx, ty] == ZONE:
+        return 0.5
+    if side != 0.0 and a % 2 == 1:
+        cx, cy = xi, yi
+        if (dx * dy > 0) == (side > 0):
+            cy += dy
+        else:
+            cx += dx
+        if (0 <= cx < world.size and 0 <= cy < world.size   # (a move off the board)
+                and world.cell[i, cx, cy] == ZONE):
+            return 0.5
+    return NO_EVENT
+
+
+@njit(**INLINE_JIT)
 def move_slot(world, rules, geo, s, moving, table, rng, last, psi, r, p, sx, sy, ux, uy,
               dep, dur, prog, path, event, cause, moves):
     """One joint step of slot (r, p) (see the module docstring); scratch arrays one entry
@@ -134,23 +173,10 @@ def move_slot(world, rules, geo, s, moving, table, rng, last, psi, r, p, sx, sy,
         ux[i] = s.tx[r, p, i] - sx[i]
         uy[i] = s.ty[r, p, i] - sy[i]
         t_end = max(t_end, dur[i])
-        # where along the way: the centre over a zone point (the target's, halfway; a
-        # diagonal's passed side cell, halfway too), or off the board
+        # where along the way: the centre in the zone (zone_entry), or off the board
         tx, ty = s.tx[r, p, i], s.ty[r, p, i]
-        f_zone = NO_EVENT
-        if 0 <= tx < world.size and 0 <= ty < world.size and world.cell[i, tx, ty] == ZONE:
-            f_zone = 0.5
-        side = table[_SIDE, row, k]
-        if side != 0.0 and a % 2 == 1:
-            dx, dy = ACTION_DX[a], ACTION_DY[a]
-            cx, cy = s.xi[r, p, i], s.yi[r, p, i]
-            if (dx * dy > 0) == (side > 0):
-                cy += dy
-            else:
-                cx += dx
-            if (0 <= cx < world.size and 0 <= cy < world.size   # (a move off the board)
-                    and world.cell[i, cx, cy] == ZONE):
-                f_zone = 0.5
+        f_zone = zone_entry(world, geo, i, s.xi[r, p, i], s.yi[r, p, i], a,
+                            table[_SIDE, row, k])
         f_off = min(_crossing(sx[i], tx, geo.board_lo, geo.board_hi),
                     _crossing(sy[i], ty, geo.board_lo, geo.board_hi))
         f = min(f_zone, f_off)

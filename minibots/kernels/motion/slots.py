@@ -19,9 +19,10 @@ array shaped (runs, slots, robots). One decision is three calls:
 
 The rules are the grid's (method.md section 4, ``kernels.grid``) with centres in cm instead
 of lattice points: the state uses the nearest lattice point, d_i, g_i and dist_ij the
-continuous centre distances; collision is centres within the body diameter; zone and goals
-go by the nearest lattice point; off board is the centre leaving [0, board_cm] (by more than
-motion.board_margin_cm, the wobble of a robot turning on the edge). Every
+continuous centre distances; collision is centres within the body diameter; the zone is
+its closed rectangle (``in_zone``, motion.zone_check); goals go by the nearest lattice point;
+off board is the centre leaving [0, board_cm] (by more than motion.board_margin_cm, the
+wobble of a robot turning on the edge). Every
 decision counts as one step (step length 1: ``reward.step_cost`` and ``train.discount``
 per_cm act as per_step). Random draws, per run in slot order: the start draws and initial
 headings of the slots that start, then each moving robot's action, then (learning) each
@@ -37,8 +38,8 @@ import numpy as np
 from numba import njit
 
 from ...rules import MOVE_CAUSES
-from ..grid import (ACTION_DX, ACTION_DY, COLLISION, OFF_BOARD, STEP_LIMIT, _counts, cell_outcome,
-                    draw_starts, encode_state, epsilon_at, step_reward)
+from ..grid import (ACTION_DX, ACTION_DY, COLLISION, IN_ZONE, OFF_BOARD, STEP_LIMIT, ZONE, _counts,
+                    cell_outcome, draw_starts, encode_state, epsilon_at, step_reward)
 from ..learning import STAT_COLUMNS, choose_action, tally, update
 from ..options import INLINE_JIT, JIT, SERIAL_JIT
 from ..rng import uniform
@@ -58,6 +59,11 @@ class Geometry(NamedTuple):
 
     board_lo: float        # off board when a centre leaves [board_lo, board_hi] (cm)
     board_hi: float
+    zone_region: bool      # motion.zone_check region: the zone is the rectangle below;
+    zone_x_lo: float       # else a centre is in it when its nearest lattice point is
+    zone_x_hi: float
+    zone_y_lo: float
+    zone_y_hi: float
     diagonal_cm: float     # D of the proximity term, board_cm * sqrt(2)
     decision_s: float      # one decision period (s)
     check_s: float         # interval of the checks inside a decision (s)
@@ -134,11 +140,32 @@ def nearest_point(v, size):
 
 
 @njit(**INLINE_JIT)
+def off_board(geo, xc, yc):
+    """Whether a centre (cm) is off the board: outside it by more than the margin."""
+    return not (geo.board_lo <= xc <= geo.board_hi and geo.board_lo <= yc <= geo.board_hi)
+
+
+@njit(**INLINE_JIT)
+def in_zone(world, geo, i, xc, yc):
+    """Whether robot i's centre (cm) is in the zone under motion.zone_check: inside the
+    zone's closed rectangle (region), or on the cell of a zone point (nearest_point)."""
+    if geo.zone_region:
+        return geo.zone_x_lo <= xc <= geo.zone_x_hi and geo.zone_y_lo <= yc <= geo.zone_y_hi
+    return world.cell[i, nearest_point(xc, world.size), nearest_point(yc, world.size)] == ZONE
+
+
+@njit(**INLINE_JIT)
 def place(world, geo, i, xc, yc):
-    """Failure flags and arrival of robot i with its centre at (xc, yc) cm."""
-    if not (geo.board_lo <= xc <= geo.board_hi and geo.board_lo <= yc <= geo.board_hi):
+    """Failure flags and arrival of robot i with its centre at (xc, yc) cm: off the board,
+    in the zone (in_zone), else the outcome of its nearest lattice point (goals)."""
+    if off_board(geo, xc, yc):
         return OFF_BOARD, False
-    return cell_outcome(world, i, nearest_point(xc, world.size), nearest_point(yc, world.size))
+    flags, arrived = cell_outcome(world, i, nearest_point(xc, world.size),
+                                  nearest_point(yc, world.size))
+    flags &= ~IN_ZONE
+    if in_zone(world, geo, i, xc, yc):
+        return flags | IN_ZONE, False
+    return flags, arrived
 
 
 @njit(**INLINE_JIT)
