@@ -187,7 +187,8 @@ class Config:
     """Everything one training needs; `config.yaml` in a run directory is this, resolved."""
 
     scenario: Scenario = documented(
-        "a built-in name (single, a-f) or an inline scenario mapping",
+        "a built-in name (single, a-f), a family ({family: ring, robots: n}, minibots/"
+        "families.py) or an inline scenario mapping",
         default_factory=lambda: Scenario(**builtin_scenarios()[DEFAULT_SCENARIO]))
     algorithm: Literal["double", "double_paper", "single"] = documented(
         "double: van Hasselt's target; double_paper: the paper's printed max_a' B(s', a'); "
@@ -344,13 +345,18 @@ def dump_yaml(config: Config) -> str:
 
 
 def _scenario_mapping(value: Any) -> Any:
-    """A built-in scenario's mapping by name, or a checked inline mapping as given."""
+    """A built-in scenario's mapping by name, a family's (minibots.families), or a checked
+    inline mapping as given."""
     if isinstance(value, str):
         known = builtin_scenarios()
         if value not in known:
             raise ConfigError(f"scenario = {value!r}: expected one of {', '.join(known)} "
                               f"or an inline scenario mapping")
         return known[value]
+    if isinstance(value, dict) and "family" in value:
+        from .families import expand
+
+        return expand(value)
     if isinstance(value, dict):
         missing = [k for k in INLINE_REQUIRED if k not in value]
         if missing:

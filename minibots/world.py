@@ -68,11 +68,16 @@ def _zone_mask(scenario: Scenario, size: int) -> np.ndarray:
     return mask
 
 
+def perimeter(size: int) -> list[tuple[int, int]]:
+    """The board's edge points (the start rule 'perimeter')."""
+    return [(x, y) for x in range(size) for y in range(size)
+            if x in (0, size - 1) or y in (0, size - 1)]
+
+
 def _start_candidates(scenario: Scenario, size: int, n: int) -> list[list[tuple[int, int]]]:
     starts = scenario.starts
     if starts == "perimeter":
-        ring = [(x, y) for x in range(size) for y in range(size)
-                if x in (0, size - 1) or y in (0, size - 1)]
+        ring = perimeter(size)
         return [ring] * n
     if not isinstance(starts, list) or len(starts) != n:
         raise ConfigError(f"scenario.starts = {starts!r}: expected 'perimeter' or a list of "
@@ -178,11 +183,12 @@ def padded_layout(cell: np.ndarray, start_cells: np.ndarray, stride: int) -> dic
                 start_points=starts.astype(np.int32))
 
 
-def _check_satisfiable(candidates, min_spacing2: int, min_spacing_cm: float) -> None:
-    """Fail fast, as the kernel would after MAX_START_DRAWS joint draws, on an impossible rule."""
+def satisfiable(candidates, min_spacing2: int) -> bool:
+    """Whether a joint draw of start points, one from each robot's candidates, keeps
+    every pair at least sqrt(min_spacing2) apart within MAX_START_DRAWS random draws."""
     n = len(candidates)
     if n == 1:
-        return
+        return True
     rng = np.random.default_rng(0)
     pools = [np.array(c) for c in candidates]
     # Batches of 256, 1024, ... placements: a satisfiable rule passes in the first.
@@ -195,12 +201,18 @@ def _check_satisfiable(candidates, min_spacing2: int, min_spacing_cm: float) -> 
             for j in range(i + 1, n):
                 ok &= ((pts[:, i] - pts[:, j]) ** 2).sum(axis=1) >= min_spacing2
         if ok.any():
-            return
+            return True
         left -= batch
-    raise ConfigError(
-        f"scenario.starts: no placement of {n} robots with every pair at least "
-        f"{max(min_spacing_cm, BODY_DIAMETER_CM)} cm apart in {MAX_START_DRAWS} random draws; "
-        f"widen the start ranges or lower scenario.min_spacing_cm")
+    return False
+
+
+def _check_satisfiable(candidates, min_spacing2: int, min_spacing_cm: float) -> None:
+    """Fail fast, as the kernel would after MAX_START_DRAWS joint draws, on an impossible rule."""
+    if not satisfiable(candidates, min_spacing2):
+        raise ConfigError(
+            f"scenario.starts: no placement of {len(candidates)} robots with every pair at "
+            f"least {max(min_spacing_cm, BODY_DIAMETER_CM)} cm apart in {MAX_START_DRAWS} "
+            f"random draws; widen the start ranges or lower scenario.min_spacing_cm")
 
 
 def build_rules(config: Config) -> Rules:
