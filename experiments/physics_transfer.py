@@ -12,6 +12,9 @@ fails) and then tested greedily, on the test starts of its own stream:
     surrogate_nearest      the same episodes under the earlier zone_check nearest_point
     ode                    ode cell moves, --ode-episodes per run (0: not tested),
                            robot.solver.dt_s 2.5e-5
+    dynamics               for the scenarios of DYNAMICS_EPISODES: the policy trained on
+                           under the surrogate (continue_on_surrogate), with its learning
+                           curve, then tested under the surrogate and ode as above
 
 Each finished run writes OUT/<scenario>/run-<r>.json (its rows, seeds, timings, commit);
 runs whose file exists (with at least --ode-episodes ode episodes) are skipped, so the
@@ -38,6 +41,13 @@ SCENARIOS = ("c", "a", "b", "e", "d", "f")
 SURROGATE_EPISODES = 1000
 ODE_DT_S = 2.5e-5        # speeds within 0.5 % of dt 1e-5; the move calibration's dt
 ODE_PURPOSE = 7          # seeding purpose of a run's ode noise streams
+DYNAMICS_EPSILON = 0.05  # exploration while a grid policy goes on learning on the surrogate
+DYNAMICS_SEED = 1_000_000
+# Episodes of training on the surrogate per scenario (where a grid policy loses more than
+# 3 points under ode), past the plateau of run 0's learning curve on the surrogate: d's
+# is within 1 point of its final success from 130,000 episodes on. (f's still rises at
+# 400,000, 44 -> 69 %: its budget is not set yet.)
+DYNAMICS_EPISODES = {"d": 200_000}
 
 
 def cell(scenario: str) -> Path:
@@ -48,21 +58,88 @@ def result_path(out: Path, scenario: str, run: int) -> Path:
     return out / scenario / f"run-{run:03d}.json"
 
 
-def done(path: Path, ode_episodes: int) -> bool:
-    """Whether a run's file exists with at least ode_episodes ode test episodes."""
+def on_surrogate(config, run: int, episodes: int, curve_points: int = 20):
+    """The config that continues a grid policy's training under the cell-move surrogate:
+    one run of ``episodes`` episodes, exploring at DYNAMICS_EPSILON throughout but the
+    last fifth, its learning curve of ``curve_points`` greedy surrogate tests of 1000
+    episodes, its stream from seed DYNAMICS_SEED + run."""
+    t = config.train
+    return replace(
+        config, motion=replace(config.motion, model="surrogate"),
+        train=replace(t, episodes=episodes, runs=1, seed=DYNAMICS_SEED + run,
+                      epsilon=replace(t.epsilon, start=DYNAMICS_EPSILON, decay=1.0)),
+        eval=replace(config.eval, curve_points=curve_points, curve_episodes=1000))
+
+
+def continue_on_surrogate(q, config, run: int, episodes: int, curve_points: int = 20):
+    """Train tables q (one run) further under the surrogate (on_surrogate); the result."""
+    from minibots.training import train
+    from minibots.training.state import start_state
+
+    cfg = on_surrogate(config, run, episodes, curve_points)
+    state = start_state(cfg)
+    state.q[:] = q
+    return train(cfg, resume=state)
+
+
+def done(path: Path, ode_episodes: int, dynamics: bool) -> bool:
+    """Whether a run's file exists with at least ode_episodes ode test episodes, and the
+    dynamics stage if asked for (and planned for its scenario)."""
     if not path.is_file():
         return False
-    return json.loads(path.read_text()).get("ode", {}).get("test_episodes", 0) >= ode_episodes
+    doc = json.loads(path.read_text())
+    if dynamics and doc["scenario"] in DYNAMICS_EPISODES and "dynamics" not in doc:
+        return False
+    return doc.get("ode", {}).get("test_episodes", 0) >= ode_episodes
 
 
-def transfer_run(scenario: str, run: int, ode_episodes: int) -> dict:
-    """Train run ``run`` of the scenario's cell again and test it on the three models."""
+def clean(row: dict) -> dict:
+    """JSON-safe: NaN (a path without any success) becomes null."""
+    return {k: (None if isinstance(v, float) and v != v else v) for k, v in row.items()}
+
+
+def tests_of(config, ode_episodes: int, nearest: bool = True) -> dict:
+    """The tests of a policy trained for ``config``: name -> (config, episodes)."""
+    ode = replace(config, motion=replace(config.motion, model="ode"),
+                  robot=replace(config.robot, solver=replace(config.robot.solver,
+                                                             dt_s=ODE_DT_S)))
+    tests = {"surrogate": (replace(config, motion=replace(config.motion, model="surrogate")),
+                           SURROGATE_EPISODES)}
+    if nearest:
+        tests["surrogate_nearest"] = (replace(config, motion=replace(
+            config.motion, model="surrogate", zone_check="nearest_point")),
+            SURROGATE_EPISODES)
+    if ode_episodes:
+        tests["ode"] = (ode, ode_episodes)
+    return tests
+
+
+def run_tests(q, tests: dict, master: int, run: int, seconds: dict, prefix: str = "") -> dict:
+    """Greedy tests of run ``run``'s tables q from its own test stream (and ode noise
+    seed), rows by test name; their wall times into ``seconds``."""
+    from minibots import seeding
+    from minibots.motion.lockstep import evaluate_motion
+
+    rows = {}
+    for name, (cfg, episodes) in tests.items():
+        t0 = time.perf_counter()
+        rng = seeding.states(master, [run], seeding.TEST)
+        noise = seeding.run_seed(master, run, ODE_PURPOSE)
+        row = evaluate_motion(q, cfg, cfg.motion.model, episodes, rng, noise)[0]
+        seconds[prefix + name] = time.perf_counter() - t0
+        rows[name] = clean({**row, "run": run, "test_episodes": episodes})
+    return rows
+
+
+def transfer_run(scenario: str, run: int, ode_episodes: int, dynamics: bool) -> dict:
+    """Train run ``run`` of the scenario's cell again and test it on every model; with
+    ``dynamics`` (and a budget for the scenario) continue it on the surrogate and test
+    that policy too."""
     import numba
 
     from minibots import compact, seeding
     from minibots.config import load_config
     from minibots.kernels import SOURCE_KEY
-    from minibots.motion.lockstep import evaluate_motion
     from minibots.rundir import git_revision
     from minibots.training import train
 
@@ -81,27 +158,19 @@ def transfer_run(scenario: str, run: int, ode_episodes: int) -> dict:
     doc = {"scenario": scenario, "run": run, "git_revision": git_revision(),
            "kernels": SOURCE_KEY, "train_seed": committed["train_seed"],
            "run_test_seed": committed["run_test_seed"], "grid_equals_committed": True,
-           "grid": grid}
-    ode = replace(config, motion=replace(config.motion, model="ode"),
-                  robot=replace(config.robot, solver=replace(config.robot.solver,
-                                                             dt_s=ODE_DT_S)))
-    tests = {
-        "surrogate": (replace(config, motion=replace(config.motion, model="surrogate")),
-                      SURROGATE_EPISODES),
-        "surrogate_nearest": (replace(config, motion=replace(
-            config.motion, model="surrogate", zone_check="nearest_point")),
-            SURROGATE_EPISODES),
-        **({"ode": (ode, ode_episodes)} if ode_episodes else {}),
-    }
-    for name, (cfg, episodes) in tests.items():
+           "grid": grid, "ode_dt_s": ODE_DT_S}
+    doc |= run_tests(result.q, tests_of(config, ode_episodes), master, run, seconds)
+    budget = DYNAMICS_EPISODES.get(scenario, 0) if dynamics else 0
+    if budget:
         t0 = time.perf_counter()
-        rng = seeding.states(master, [run], seeding.TEST)
-        noise = seeding.run_seed(master, run, ODE_PURPOSE)
-        row = evaluate_motion(result.q, cfg, cfg.motion.model, episodes, rng, noise)[0]
-        seconds[name] = time.perf_counter() - t0
-        doc[name] = compact._clean({**row, "run": run, "test_episodes": episodes})
+        more = continue_on_surrogate(result.q, config, run, budget)
+        seconds["dynamics_train"] = time.perf_counter() - t0
+        doc["dynamics"] = {
+            "episodes": budget, "epsilon": DYNAMICS_EPSILON, "seed": DYNAMICS_SEED + run,
+            "robot_steps": more.robot_steps, "curve": [clean(row) for row in more.curve],
+            **run_tests(more.q, tests_of(config, ode_episodes, nearest=False), master, run,
+                        seconds, "dynamics_")}
     doc["seconds"] = seconds
-    doc["ode_dt_s"] = ODE_DT_S
     return doc
 
 
@@ -110,14 +179,16 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("scenarios", nargs="*", default=list(SCENARIOS))
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--ode-episodes", type=int, default=5)
+    parser.add_argument("--no-dynamics", dest="dynamics", action="store_false",
+                        help="skip the training on the surrogate (DYNAMICS_EPISODES)")
     parser.add_argument("--out", type=Path, default=OUT)
     args = parser.parse_args(argv)
     tasks = [(s, r) for s in args.scenarios for r in range(20)
-             if not done(result_path(args.out, s, r), args.ode_episodes)]
+             if not done(result_path(args.out, s, r), args.ode_episodes, args.dynamics)]
     print(f"{len(tasks)} runs to do on {args.workers} workers", flush=True)
     start = time.perf_counter()
     with ProcessPoolExecutor(args.workers, mp_context=get_context("spawn")) as pool:
-        futures = {pool.submit(transfer_run, s, r, args.ode_episodes): (s, r)
+        futures = {pool.submit(transfer_run, s, r, args.ode_episodes, args.dynamics): (s, r)
                    for s, r in tasks}
         for k, future in enumerate(as_completed(futures), 1):
             s, r = futures[future]
@@ -134,6 +205,10 @@ def main(argv: list[str] | None = None) -> None:
             spent = " ".join(f"{k2} {v:.0f} s" for k2, v in doc["seconds"].items())
             rates = " ".join(f"{m} {doc[m]['success_rate']:.3f}" for m in
                              ("grid", "surrogate", "surrogate_nearest", "ode") if m in doc)
+            if "dynamics" in doc:
+                rates += " | on the surrogate: " + " ".join(
+                    f"{m} {doc['dynamics'][m]['success_rate']:.3f}" for m in ("surrogate", "ode")
+                    if m in doc["dynamics"])
             print(f"[{k}/{len(tasks)}] {s} run {r}: {rates}; {spent}; "
                   f"{(time.perf_counter() - start) / 60:.1f} min in all", flush=True)
 
