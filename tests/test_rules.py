@@ -159,3 +159,31 @@ def test_epsilon_schedule_values():
     assert epsilon_at(rules, 19_999_999) == pytest.approx(0.9 * 0.999 ** 7999, rel=1e-12)
     assert epsilon_at(rules, 20_000_000) == 0.0
     assert epsilon_at(rules, 24_999_999) == 0.0
+
+
+def test_the_rules_of_a_config_by_hand():
+    """build_rules against values written out by hand (independent of build_rules and of
+    the twins, which read the same Rules): the defaults, then every reading switch and
+    number flipped, so an inverted or swapped switch fails here."""
+    defaults = build_rules(from_dict({}))
+    assert defaults._asdict() == {
+        "k": 1.0, "c": 0.5, "L": 1000.0, "gamma": 0.99, "eta": 0.01, "algorithm": 1,
+        "max_steps": 200, "collision_d2": 25, "step_cost_per_cm": True, "gradient_new": True,
+        "sequential": False, "parked_obstacles": True, "truncation_fail": True,
+        "discount_per_cm": False, "eps_start": 0.9, "eps_decay": 0.999, "eps_every": 2500,
+        "explore_end": 20_000_000}
+    flipped = build_rules(from_dict({
+        "algorithm": "single",
+        "reward": {"k": 5, "c": 2, "L": 100, "step_cost": "per_step", "gradient": "old"},
+        "train": {"episodes": 1000, "gamma": 0.9, "eta": 0.1, "max_steps": 50,
+                  "truncation": "bootstrap", "discount": "per_cm",
+                  "epsilon": {"start": 0.5, "decay": 0.99, "every": 10,
+                              "explore_fraction": 0.5}},
+        "env": {"move_order": "sequential", "parked_obstacles": False}}))
+    assert flipped._asdict() == {
+        "k": 5.0, "c": 2.0, "L": 100.0, "gamma": 0.9, "eta": 0.1, "algorithm": 0,
+        "max_steps": 50, "collision_d2": 25, "step_cost_per_cm": False, "gradient_new": False,
+        "sequential": True, "parked_obstacles": False, "truncation_fail": False,
+        "discount_per_cm": True, "eps_start": 0.5, "eps_decay": 0.99, "eps_every": 10,
+        "explore_end": 500}
+    assert build_rules(from_dict({"algorithm": "double_paper"})).algorithm == 2

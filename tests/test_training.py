@@ -1,6 +1,10 @@
 """Training: determinism across threads and chunkings, seeds, and that learning works."""
 
-import numba
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -44,18 +48,32 @@ def test_the_kernels_compiled_for_a_robot_count_train_as_the_general_one(scenari
     assert np.abs(specific).sum() > 0
 
 
-def test_same_seed_same_tables_for_any_thread_count():
-    cfg = from_dict(TINY)
-    before = numba.get_num_threads()
-    try:
-        numba.set_num_threads(1)
-        one, _ = tables_in_chunks(cfg, [0, 3000])
-        numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
-        two, _ = tables_in_chunks(cfg, [0, 3000])
-    finally:
-        numba.set_num_threads(before)
-    assert np.array_equal(one, two)
-    assert np.abs(one).sum() > 0
+THREADS_SCRIPT = """
+import hashlib, sys
+import numba
+sys.path.insert(0, {tests!r})
+from test_training import TINY, tables_in_chunks
+from minibots.config import from_dict
+digests = []
+for threads in (1, 2):
+    numba.set_num_threads(threads)
+    assert numba.get_num_threads() == threads
+    q, counters = tables_in_chunks(from_dict(TINY), [0, 3000])
+    assert abs(q).sum() > 0
+    digests.append(hashlib.sha256(q.tobytes() + counters.tobytes()).hexdigest())
+print(*digests)
+"""
+
+
+def test_same_seed_same_tables_for_one_and_two_threads():
+    """In a process with two numba threads forced (NUMBA_NUM_THREADS=2, even on a one-core
+    machine), one and two threads train the same tables."""
+    script = THREADS_SCRIPT.format(tests=str(Path(__file__).parent))
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=600, env={**os.environ, "NUMBA_NUM_THREADS": "2"})
+    assert out.returncode == 0, out.stderr
+    one, two = out.stdout.split()
+    assert one == two
 
 
 def test_same_tables_for_any_chunking():
