@@ -21,6 +21,13 @@ from .config_check import documented, from_mapping
 from .errors import ConfigError
 from .physics.params import Robot
 
+# Limits no sensible run reaches (docs/cli.md): far beyond the paper's budgets, and low
+# enough that one call of a kernel stays short enough for Ctrl-C to be honoured soon.
+MAX_TRAIN_EPISODES = 10**12      # the paper trains 25,000,000
+MAX_STEPS = 100_000              # train.max_steps; the paper truncates at 200
+MAX_TEST_EPISODES = 10**9        # eval.episodes and `evaluate --episodes`; the paper: 1,000
+MAX_CURVE_EPISODES = 1_000_000   # eval.curve_episodes (one curve test is not stoppable)
+
 
 @dataclass(frozen=True)
 class Scenario:
@@ -74,14 +81,15 @@ class Train:
     """Learning budget, rates and the training-side reading switches."""
 
     episodes: int = documented("training episodes per run (the paper: 25,000,000 double, "
-                         "5,000,000 single)", "positive", default=25_000_000)
+                         "5,000,000 single)", "positive", MAX_TRAIN_EPISODES,
+                               default=25_000_000)
     runs: int = documented("independent runs, each from its own seed", "positive", default=20)
     seed: int = documented("master seed; run r's stream derives from (seed, r)", "non_negative",
                      default=0)
     gamma: float = documented("discount factor", "probability", default=0.99)
     eta: float = documented("learning rate", "probability", default=0.01)
     max_steps: int = documented("joint steps before an episode is truncated", "positive",
-                          default=200)
+                                MAX_STEPS, default=200)
     truncation: Literal["fail", "bootstrap"] = documented(
         "fail: reaching max_steps gives every moving robot -L and a terminal update",
         default="fail")
@@ -115,11 +123,12 @@ class Env:
 class Eval:
     """Greedy tests: the final one per run and the learning-curve points."""
 
-    episodes: int = documented("test episodes per run after training", "positive", default=1000)
+    episodes: int = documented("test episodes per run after training", "positive",
+                               MAX_TEST_EPISODES, default=1000)
     curve_points: int = documented("learning-curve points during training (0 = none)",
                              "non_negative", default=20)
     curve_episodes: int = documented("test episodes per run at each curve point", "positive",
-                               default=100)
+                                     MAX_CURVE_EPISODES, default=100)
     seed: int | None = documented("seed of the test episodes (null: train.seed); always a stream "
                             "apart from the training streams", "non_negative", default=None)
 
@@ -234,7 +243,25 @@ def check_motion(config: Config) -> None:
 
 DEFAULT_SCENARIO = "f"
 # libyaml's parser when PyYAML has it (the same documents, ten times faster to read).
-_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+_BASE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class _Loader(_BASE_LOADER):
+    """The safe loader, refusing a key given twice in one mapping (YAML keeps the last)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            if isinstance(key_node, yaml.ScalarNode) and key_node.tag != "tag:yaml.org,2002:merge":
+                if key_node.value in seen:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"key {key_node.value!r} is given twice",
+                        key_node.start_mark)
+                seen.add(key_node.value)
+        return super().construct_mapping(node, deep)
+
+
+_LOADER = _Loader
 INLINE_REQUIRED = ("name", "goals", "starts")
 
 
@@ -248,9 +275,10 @@ def read_yaml(path: str | Path) -> dict:
     """A YAML file's top-level mapping, or a ConfigError saying why it cannot be read."""
     path = Path(path)
     try:
-        text = path.read_text()
+        raw = path.read_bytes()
     except OSError as exc:
         raise ConfigError(f"cannot read config file {path}: {exc.strerror or exc}") from None
+    text = _utf8(path, raw)
     try:
         data = yaml.load(text, Loader=_LOADER)
     except yaml.YAMLError as exc:
@@ -264,6 +292,16 @@ def read_yaml(path: str | Path) -> dict:
         raise ConfigError(f"{path}: expected a mapping of config keys at the top level, "
                           f"got {type(data).__name__}")
     return data
+
+
+def _utf8(path: Path, raw: bytes) -> str:
+    """The text of a config file, which must be UTF-8 (ASCII included)."""
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        utf16 = " (it looks like UTF-16)" if raw[:2] in (b"\xff\xfe", b"\xfe\xff") else ""
+        raise ConfigError(f"{path} is not UTF-8 text: byte {raw[exc.start]:#04x} at offset "
+                          f"{exc.start}{utf16}; save it as UTF-8") from None
 
 
 def parse_override(text: str) -> tuple[str, Any]:

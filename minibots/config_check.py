@@ -16,10 +16,13 @@ from typing import Any, Literal, get_args, get_origin
 
 from .errors import ConfigError
 
-def documented(text: str, check: str | None = None, **kw):
-    """A dataclass field with its docstring (shown by `minibots config --defaults`) and an
-    optional constraint, one of CHECKS."""
-    return dataclasses.field(metadata={"doc": text, "check": check}, **kw)
+INT64_MAX = 2**63 - 1   # what the kernels' integers hold: the bound of every integer key
+
+
+def documented(text: str, check: str | None = None, maximum: int | None = None, **kw):
+    """A dataclass field with its docstring (shown by `minibots config --defaults`), an
+    optional constraint, one of CHECKS, and for an integer its largest sensible value."""
+    return dataclasses.field(metadata={"doc": text, "check": check, "maximum": maximum}, **kw)
 
 
 # A field's metadata "check" -> (test, what the error says was expected).
@@ -52,12 +55,14 @@ def from_mapping(cls, data: Any, prefix: str = ""):
         if dataclasses.is_dataclass(kind):
             kwargs[name] = from_mapping(kind, data[name], key + ".")
         else:
-            kwargs[name] = _coerce(key, data[name], kind, f.metadata.get("check"))
+            kwargs[name] = _coerce(key, data[name], kind, f.metadata.get("check"),
+                                   f.metadata.get("maximum"))
     return cls(**kwargs)
 
 
-def _coerce(key: str, value: Any, kind: Any, check: str | None) -> Any:
-    """Check one leaf value against its annotated type and constraint."""
+def _coerce(key: str, value: Any, kind: Any, check: str | None,
+            maximum: int | None = None) -> Any:
+    """Check one leaf value against its annotated type, constraint and (integers) range."""
     if get_origin(kind) is Literal:
         choices = get_args(kind)
         if value not in choices:
@@ -83,8 +88,18 @@ def _coerce(key: str, value: Any, kind: Any, check: str | None) -> Any:
             raise ConfigError(f"{key} = {value!r}: expected {noun} {bound}".rstrip())
         if check and not CHECKS[check][0](number):
             raise ConfigError(f"{key} = {value!r}: expected {noun} {bound}")
+        if kind is int:
+            _check_range(key, value, number, check, maximum or INT64_MAX)
         return number
     return value  # free-form scenario data, checked by minibots.world
+
+
+def _check_range(key: str, value: Any, number: int, check: str | None, maximum: int) -> None:
+    """Refuse an integer above ``maximum`` (or below int64), naming the accepted range."""
+    lowest = {"positive": 1, "non_negative": 0}.get(check, -INT64_MAX - 1)
+    if not lowest <= number <= maximum:
+        raise ConfigError(f"{key} = {value!r}: expected an integer from {lowest:,} to "
+                          f"{maximum:,}")
 
 
 def _number(value: Any, integer: bool) -> int | float | None:
