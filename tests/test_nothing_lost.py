@@ -44,3 +44,18 @@ def test_a_key_given_twice_is_refused(tmp_path):
     path.write_text("train:\n  runs: 2\n  runs: 3\n")
     assert_refused(invoke_cli("config", "-c", path),
                    f"{path} at line 3, column 3: key 'runs' is given twice")
+
+
+# ------------------------------------------------------------------ 5: calibrate --out
+
+# ------------------------------------------------------------------ 5: calibrate --out
+
+@pytest.mark.fast
+def test_calibrate_refuses_an_existing_out_without_overwrite(tmp_path):
+    out = tmp_path / "README.md"
+    out.write_text("someone's file\n")
+    args = ["calibrate", "-c", CONFIGS / "physics.yaml", "--out", out, "--samples"]
+    assert_refused(invoke_cli(*args, 2), f"--out {out} exists; pass --overwrite")
+    # With --overwrite the file passes; the next check (of --samples) then refuses.
+    assert_refused(invoke_cli(*args, 1, "--overwrite"), "--samples = 1")
+    assert out.read_text() == "someone's file\n"

@@ -101,6 +101,7 @@ def calibrate(
     decisions: int = typer.Option(4, help="motion.action hold: steady decisions measured "
                                   "per robot (after one from rest)."),
     seed: int = typer.Option(0, help="Seed of the speed-noise streams."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace --out if it exists."),
     threads: int = typer.Option(0, help="Numba threads (0 = all cores)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
@@ -116,7 +117,7 @@ def calibrate(
 
     try:
         cfg = load_config(config, set_ or [])
-        check_output(out, "--out", overwrite=True)
+        check_output(out, "--out", overwrite)
         if seed < 0:
             raise MinibotsError(f"--seed = {seed}: expected an integer >= 0")
         cells = cfg.motion.action == "cell"
