@@ -16,7 +16,7 @@ import tempfile
 from pathlib import Path
 from collections.abc import Iterator
 
-from .errors import MinibotsError
+from .errors import MinibotsError, OutputError
 
 
 PARTIAL = ".partial"
@@ -93,6 +93,9 @@ def atomic_file(path: Path, suffix: str = "") -> Iterator[Path]:
         os.chmod(tmp, _mode(0o666))
         os.replace(tmp, path)
         _fsync(parent)
+    except OSError as exc:   # a full disk, say: name the file meant, not its temporary
+        tmp.unlink(missing_ok=True)
+        raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
@@ -129,6 +132,9 @@ def atomic_dir(out: Path) -> Iterator[Path]:
         _fsync(parent)
         if old is not None:
             shutil.rmtree(old)
+    except OSError as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise OutputError(f"cannot write {out}: {exc.strerror or exc}") from None
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

@@ -7,3 +7,8 @@ class MinibotsError(RuntimeError):
 
 class ConfigError(MinibotsError, ValueError):
     """A bad configuration value: the message names the key, the value and what was expected."""
+
+
+class OutputError(MinibotsError):
+    """An output that could not be written (a full disk, say): the command says what its
+    output directory keeps."""

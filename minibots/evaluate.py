@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from . import seeding
-from .config import Config, load_config
+from .config import MAX_TEST_EPISODES, Config, load_config
 from .errors import MinibotsError
 from .recording import recording_file
 from .rundir import existing_run_dir, load_summary
@@ -40,6 +40,11 @@ class LoadedRun:
     config: Config
     q: np.ndarray | None  # (runs, robots, states, tables, 8), tables: A then B
     summary: dict
+    runs: list[int] | None = None   # the run indices trained (None: 0 .. train.runs - 1)
+
+    @property
+    def run_indices(self) -> list[int]:
+        return list(range(self.config.train.runs)) if self.runs is None else self.runs
 
 
 @dataclass
@@ -64,10 +69,23 @@ def _load_config(path: Path) -> Config:
         raise MinibotsError(message if str(path) in message else f"{path}: {message}") from None
 
 
-def _load_tables(path: Path, config: Config, n_states: int) -> np.ndarray:
+def trained_runs(summary: dict, config: Config) -> list[int]:
+    """The run indices a run directory holds: summary.json's trained_runs (a `train --runs`
+    subset), else all of its config's."""
+    runs = summary.get("trained_runs")
+    if runs is None:
+        return list(range(config.train.runs))
+    if not (isinstance(runs, list) and runs and all(isinstance(r, int) for r in runs)
+            and sorted(set(runs)) == runs and 0 <= runs[0] and runs[-1] < config.train.runs):
+        raise MinibotsError(f"summary.json: trained_runs = {runs!r}, expected increasing run "
+                            f"indices of 0 to {config.train.runs - 1} (train.runs)")
+    return runs
+
+
+def _load_tables(path: Path, config: Config, n_states: int, runs: int) -> np.ndarray:
     robots = len(config.scenario.goals)
     keys = ("q",) if config.algorithm == "single" else ("q_a", "q_b")
-    shape = (config.train.runs, robots, n_states, 8)
+    shape = (runs, robots, n_states, 8)
     try:
         with np.load(path, allow_pickle=False) as data:
             if not isinstance(data, np.lib.npyio.NpzFile):
@@ -114,8 +132,13 @@ def load_run(path: str | Path) -> LoadedRun:
         world = build_world_for(config)
     except MinibotsError as exc:
         raise MinibotsError(f"{path / 'config.yaml'}: {exc}") from None
-    q = None if compact else _load_tables(path / "tables.npz", config, world.n_states)
-    return LoadedRun(path=path, config=config, q=q, summary=summary)
+    try:
+        runs = trained_runs(summary, config)
+    except MinibotsError as exc:
+        raise MinibotsError(f"{path}/{exc}") from None
+    q = None if compact else _load_tables(path / "tables.npz", config, world.n_states,
+                                          len(runs))
+    return LoadedRun(path=path, config=config, q=q, summary=summary, runs=runs)
 
 
 # ---------------------------------------------------------------- testing
@@ -150,8 +173,7 @@ def evaluate_run(run: LoadedRun, episodes: int, seed: int | None = None,
     from .training.grid import evaluate_tables
     from .world import build_rules, build_world_for
 
-    if episodes < 1:
-        raise MinibotsError(f"--episodes = {episodes}: expected an integer > 0")
+    check_episodes(episodes)
     if record < 0:
         raise MinibotsError(f"--record = {record}: expected an integer >= 0")
     config = run.config
@@ -160,16 +182,18 @@ def evaluate_run(run: LoadedRun, episodes: int, seed: int | None = None,
         return _stored_test(run, episodes, master, motion)
     world, rules = build_world_for(config), build_rules(config)
     runs = run.q.shape[0]
-    rng = seeding.states(master, runs, seeding.TEST)
+    rng = seeding.states(master, run.run_indices, seeding.TEST)
     if motion != "grid":
         from .motion.lockstep import Recorder, evaluate_motion
 
         recorder = Recorder(runs, run.q.shape[1], min(record, episodes)) if record else None
         rows = evaluate_motion(run.q, config, motion, episodes, rng.copy(), master, progress,
                                recorder)
+        rows = [{**row, "run": index} for row, index in zip(rows, run.run_indices)]
         return Evaluation(run=run, seed=master, episodes=episodes, rows=rows, motion=motion,
                           recording=None if recorder is None else recorder.arrays())
-    rows = evaluate_tables(run.q, world, rules, episodes, rng.copy())
+    rows = evaluate_tables(run.q, world, rules, episodes, rng.copy(), run.run_indices,
+                           progress)
     recording = None
     if record:
         from .trajectories import record_runs
@@ -205,6 +229,13 @@ def _stored_test(run: LoadedRun, episodes: int, master: int, motion: str) -> Eva
 
 # ---------------------------------------------------------------- requests
 
+def check_episodes(episodes: int) -> None:
+    """--episodes: from 1 to the limit of eval.episodes."""
+    if not 1 <= episodes <= MAX_TEST_EPISODES:
+        raise MinibotsError(f"--episodes = {episodes}: expected an integer from 1 to "
+                            f"{MAX_TEST_EPISODES:,}")
+
+
 def check_request(run_dirs: list[Path], episodes: int = 1000, seed: int | None = None,
                   record: int = 0, motion: str = "grid", overrides: list[str] | None = None,
                   overwrite: bool = True) -> None:
@@ -223,8 +254,7 @@ def check_request(run_dirs: list[Path], episodes: int = 1000, seed: int | None =
         if key in seen:
             raise MinibotsError(f"--run {d} is given twice")
         seen.add(key)
-    if episodes < 1:
-        raise MinibotsError(f"--episodes = {episodes}: expected an integer > 0")
+    check_episodes(episodes)
     if record < 0:
         raise MinibotsError(f"--record = {record}: expected an integer >= 0")
     if seed is not None and seed < 0:

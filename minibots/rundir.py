@@ -4,38 +4,44 @@
     tables.npz     q (single) or q_a and q_b (double), shape (runs, robots, states, 8)
     curve.csv      run, episode, epsilon, success_rate, path_length_cm, no_failure_rate,
                    path_steps (greedy test at regular points of training)
-    summary.json   status (running | interrupted | complete), runs (final greedy test per
-                   run, with the seed of its training stream, train_seed), aggregates,
-                   timings, versions, git
+    summary.json   format ("minibots training run": what --overwrite trusts), status
+                   (running | interrupted | complete), trained_runs, runs (final greedy
+                   test per run, with the seed of its training stream, train_seed),
+                   aggregates, timings, versions, git
     checkpoint.npz while not complete: the whole training state (training.TrainResult),
                    from which `minibots train --resume DIR` continues bit-identically
+    writer.lock    while a minibots process writes DIR: its PID and command
+                   (``minibots.dirlock``)
 
 ``minibots train`` creates DIR at once (config.yaml, summary.json with status running),
-checkpoints into it, and writes the results last, summary.json after everything else.
-``write_run`` writes a finished training in one go (sweeps). Every file is atomic
-(``minibots.atomic``): a killed process never leaves a truncated one.
+holds its lock, checkpoints into it, and writes the results last, summary.json after
+everything else. ``write_run`` writes a finished training in one go (sweeps). Every file
+is atomic (``minibots.atomic``): a killed process never leaves a truncated one.
 """
 
 from __future__ import annotations
 
 import csv
 import functools
+import hashlib
 import json
 import math
 import platform
 import shutil
 import subprocess
+import zipfile
+import zlib
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import __version__, seeding
+from . import __version__, dirlock, seeding
 from .atomic import (atomic_dir, atomic_file, check_not_working_dir, check_writable,
                      remove_partials, write_file)
 from .config import Config, dump_yaml, load_config
 from .errors import MinibotsError
-from .sweep import SWEEP_FILE
+from .sweep import is_sweep_dir
 
 if TYPE_CHECKING:   # a type here; load_checkpoint imports it (with numba) when it must
     from .training import TrainResult
@@ -46,35 +52,46 @@ CURVE_COLUMNS = ("run", "episode", "epsilon", "success_rate", "path_length_cm",
 RATE_KEYS = ("success_rate", "no_failure_rate", "truncation_rate", "path_length_cm",
              "path_steps")
 CHECKPOINT = "checkpoint.npz"
+CHECKPOINT_KEYS = ("runs", "q", "rng", "curve_rng", "counters", "episodes_done",
+                   "train_seconds", "curve")
+
+# The kinds of directory minibots writes, and the "format" of their summary.json.
+TRAINING, SIMULATION, SWEEP = "training run", "simulation", "sweep"
+FORMATS = {TRAINING: "minibots training run", SIMULATION: "minibots simulation"}
 
 
-def is_minibots_dir(path: Path) -> bool:
-    """Whether minibots wrote DIR: a run or simulation directory (summary.json with a
-    format_version) or a sweep directory (sweep.yaml); the only kind --overwrite replaces."""
+def directory_kind(path: Path) -> str | None:
+    """Which kind of directory minibots wrote DIR as (TRAINING, SIMULATION or SWEEP), by
+    content only it writes: summary.json's format, or sweep.yaml's header; None if none."""
     path = Path(path)
-    if (path / SWEEP_FILE).is_file():
-        return True
+    if is_sweep_dir(path):
+        return SWEEP
     try:
         doc = json.loads((path / "summary.json").read_text())
     except (OSError, ValueError):
-        return False
-    return isinstance(doc, dict) and "format_version" in doc
+        return None
+    found = doc.get("format") if isinstance(doc, dict) else None
+    return next((kind for kind, text in FORMATS.items() if text == found), None)
 
 
-def check_destination(out: Path, overwrite: bool) -> None:
+def check_destination(out: Path, overwrite: bool, kind: str = TRAINING) -> None:
     """Refuse an existing output directory unless overwrite and it is empty or minibots
-    wrote it; refuse a file, the working directory and a place that cannot be written.
-    Missing parent directories are fine (writing creates them)."""
+    wrote it as the same ``kind``; refuse a file, the working directory and a place that
+    cannot be written. Missing parent directories are fine (writing creates them)."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise MinibotsError(f"output path {out} exists and is not a directory")
     check_not_working_dir(out)
     if out.exists() and not overwrite:
         raise MinibotsError(f"output directory {out} exists; pass --overwrite to replace it")
-    if out.exists() and any(out.iterdir()) and not is_minibots_dir(out):
+    found = directory_kind(out) if out.exists() and any(out.iterdir()) else kind
+    if found is None:
         raise MinibotsError(f"--overwrite {out}: not a directory minibots wrote (no "
-                            f"summary.json with a format_version, no {SWEEP_FILE}); "
-                            f"refusing to delete it")
+                            f"summary.json or sweep.yaml with minibots' marker); refusing "
+                            f"to delete it")
+    if found != kind:
+        raise MinibotsError(f"--overwrite {out}: a {found} directory, not a {kind}; refusing "
+                            f"to replace it")
     check_writable(out)
 
 
@@ -134,8 +151,10 @@ def summary(result: TrainResult, status: str = "complete") -> dict:
         mean, std = _mean_std([row[key] for row in result.test])
         aggregate[f"{key}_mean"], aggregate[f"{key}_std"] = mean, std
     return {
+        "format": FORMATS[TRAINING],
         "format_version": FORMAT_VERSION,
         "status": status,
+        "trained_runs": list(result.runs),
         "scenario": c.scenario.name,
         "algorithm": c.algorithm,
         "episodes_done": result.episodes_done,
@@ -205,15 +224,49 @@ def check_space(out: Path, table_bytes: int) -> None:
                             f"about {need / 2**20:,.0f} MB (a checkpoint and the tables)")
 
 
-def start_run(out: Path, result: TrainResult, overwrite: bool = False) -> None:
-    """Create DIR for a training about to start: config.yaml and a 'running' summary."""
+def start_run(out: Path, result: TrainResult, overwrite: bool = False) -> dirlock.DirLock:
+    """Create DIR for a training about to start (config.yaml and a 'running' summary) and
+    return its lock, for the caller to hold while it writes DIR. A DIR replaced by
+    ``overwrite`` is locked while it is replaced: one that another process writes is
+    refused."""
     out = Path(out)
     check_destination(out, overwrite)
     check_space(out, result.q.nbytes)
-    with atomic_dir(out) as tmp:
-        (tmp / "config.yaml").write_text(dump_yaml(result.config))
-        (tmp / "summary.json").write_text(json.dumps(summary(result, "running"), indent=2)
-                                          + "\n")
+    old = dirlock.acquire(out) if out.is_dir() else None
+    lock = None
+    try:
+        with atomic_dir(out) as tmp:
+            lock = dirlock.acquire(tmp)
+            (tmp / "config.yaml").write_text(dump_yaml(result.config))
+            (tmp / "summary.json").write_text(json.dumps(summary(result, "running"), indent=2)
+                                              + "\n")
+    except BaseException:
+        if lock is not None:
+            lock.release()
+        raise
+    finally:
+        if old is not None:
+            old.release()
+    lock.directory = out
+    return lock
+
+
+def lock_run(out: Path) -> dirlock.DirLock:
+    """Lock the training run directory DIR for ``--resume``: refused if it is not one or
+    another process writes it."""
+    out = Path(out)
+    if not out.is_dir():
+        raise MinibotsError(f"--resume {out}: not a run directory")
+    if directory_kind(out) not in (TRAINING, None):
+        raise MinibotsError(f"--resume {out}: a {directory_kind(out)} directory, not a "
+                            f"{TRAINING}")
+    return dirlock.acquire(out)
+
+
+def config_sha256(config: Config) -> str:
+    """The identity of a training's config, kept in its checkpoint: sha256 of the resolved
+    YAML (as minibots.compact identifies a sweep cell's)."""
+    return hashlib.sha256(dump_yaml(config).encode()).hexdigest()
 
 
 def write_checkpoint(out: Path, result: TrainResult) -> None:
@@ -226,9 +279,17 @@ def write_checkpoint(out: Path, result: TrainResult) -> None:
                  curve_rng=result.curve_rng,
                  counters=result.counters, episodes_done=result.episodes_done,
                  train_seconds=result.train_seconds, curve=json.dumps(result.curve),
-                 kernels=SOURCE_KEY, minibots=__version__, format_version=FORMAT_VERSION)
+                 kernels=SOURCE_KEY, minibots=__version__, format_version=FORMAT_VERSION,
+                 config_sha256=config_sha256(result.config))
     status = "interrupted" if result.interrupted else "running"
     write_file(out / "summary.json", json.dumps(summary(result, status), indent=2) + "\n")
+
+
+def set_status(out: Path, status: str) -> None:
+    """Set the status in DIR/summary.json (the rest as the last checkpoint wrote it)."""
+    path = Path(out) / "summary.json"
+    doc = json.loads(path.read_text())
+    write_file(path, json.dumps({**doc, "status": status}, indent=2) + "\n")
 
 
 def finish_run(out: Path, result: TrainResult) -> dict:
@@ -255,13 +316,22 @@ def load_checkpoint(out: Path) -> TrainResult:
     config: Config = load_config(out / "config.yaml")
     remove_partials(out)   # what a killed checkpoint write left behind
     try:
-        with np.load(path) as data:
+        with np.load(path, allow_pickle=False) as data:
             saved = {key: data[key] for key in data.files}
-    except (OSError, ValueError, EOFError) as exc:
-        raise MinibotsError(f"cannot read {path}: {exc}") from None
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
+        raise MinibotsError(f"{path} is damaged ({exc}): it cannot be resumed; start the "
+                            f"training again with --overwrite") from None
+    missing = [key for key in CHECKPOINT_KEYS if key not in saved]
+    if missing:
+        raise MinibotsError(f"{path} is damaged (no {', '.join(missing)}): it cannot be "
+                            f"resumed; start the training again with --overwrite")
     if str(saved.get("kernels")) != SOURCE_KEY:
         raise MinibotsError(f"{path} was written by minibots {saved.get('minibots')} with other "
                             f"kernels: resuming would not reproduce the uninterrupted run")
+    if str(saved.get("config_sha256")) != config_sha256(config):
+        raise MinibotsError(f"{out / 'config.yaml'} is not the config {path} was trained "
+                            f"with (it was edited, or the checkpoint is older): restore it, "
+                            f"or start the training again with --overwrite")
     from .world import build_world_for
 
     world = build_world_for(config)
@@ -310,5 +380,6 @@ def load_summary(run_dir: Path, complete: bool = False) -> dict:
                             f"(written by another minibots version; retrain with this one)")
     if complete and doc.get("status") != "complete":
         raise MinibotsError(f"{path}: status {doc.get('status')!r}, expected 'complete' (the "
-                            f"training did not finish; retrain it)")
+                            f"training did not finish: finish it with minibots train "
+                            f"--resume {Path(run_dir)})")
     return doc

@@ -19,7 +19,9 @@ from .config import Config, ConfigError, from_dict, read_yaml, set_keys
 from .errors import MinibotsError
 
 SWEEP_KEYS = ("base", "set", "grid", "cells", "profiles")
-SWEEP_FILE = "sweep.yaml"   # written first into DIR: marks a sweep directory
+SWEEP_FILE = "sweep.yaml"   # written first into DIR, under SWEEP_HEADER: marks a sweep directory
+# The two comment lines minibots writes above the sweep file's text in DIR/sweep.yaml.
+SWEEP_HEADER = re.compile(r"# profile: .*\n# --set: \[.*\]\n")
 PROFILE_KEYS = ("set", "when")
 
 
@@ -42,6 +44,22 @@ class Sweep:
     swept: list[str]
     overrides: list[str] = field(default_factory=list)   # --set, for every cell
     cells: list[Cell] = field(default_factory=list)
+
+
+def sweep_header(sweep: Sweep) -> str:
+    """The lines above the sweep file's text in DIR/sweep.yaml: its profile and --set."""
+    return f"# profile: {sweep.profile}\n# --set: {sweep.overrides}\n"
+
+
+def is_sweep_dir(path: Path) -> bool:
+    """Whether minibots' sweep wrote DIR: a sweep.yaml that starts with SWEEP_HEADER (a
+    sweep file copied there by hand does not)."""
+    try:
+        with open(Path(path) / SWEEP_FILE, encoding="utf-8", errors="replace") as fh:
+            head = fh.readline() + fh.readline()
+    except OSError:
+        return False
+    return SWEEP_HEADER.fullmatch(head) is not None
 
 
 # ---------------------------------------------------------------- the sweep file

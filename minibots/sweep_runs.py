@@ -5,7 +5,8 @@ exactly the streams it has inside a ``minibots train`` of the whole cell (so res
 depend on how runs are grouped); under a physical motion model every run of the cell at
 once (their motion model's streams are shared). Only the client writes ``DIR``:
 
-    DIR/sweep.yaml                 the sweep file as given, and the profile used
+    DIR/sweep.yaml                 the sweep file as given, below two lines naming the
+                                   profile and --set (what marks DIR as a sweep's)
     DIR/cells/<id>/config.yaml     the cell's resolved config (checked on a rerun)
     DIR/cells/<id>/runs/           one compact result per finished run (minibots.compact)
     DIR/cells/<id>/run/            the cell's run directory, assembled from its runs when
@@ -14,6 +15,7 @@ once (their motion model's streams are shared). Only the client writes ``DIR``:
     DIR/cells/<id>/row.json        its Table 2 row: written last, it marks the cell complete
     DIR/cells/<id>/error.txt       why a task of the cell failed (removed when it succeeds)
     DIR/sweep.csv                  one row per complete cell: cell, swept keys, Table 2 columns
+    DIR/writer.lock                while a sweep writes DIR: its PID and command
 
 Every file is written atomically, so a sweep killed at any moment and started again with
 the same command trains only the runs that had not finished.
@@ -30,11 +32,11 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 
-from . import compact
-from .atomic import remove_partials, write_file
+from . import compact, dirlock
+from .atomic import check_writable, remove_partials, write_file
 from .config import dump_yaml, from_dict, to_dict
 from .errors import MinibotsError
-from .sweep import SWEEP_FILE, Cell, Sweep
+from .sweep import SWEEP_FILE, Cell, Sweep, is_sweep_dir, sweep_header
 
 INTERRUPTED = "interrupted"
 
@@ -97,9 +99,10 @@ def check_resume(out: Path, sweep: Sweep) -> None:
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise MinibotsError(f"--out {out} exists and is not a directory")
-    if out.exists() and any(out.iterdir()) and not (out / SWEEP_FILE).is_file():
+    if out.exists() and any(out.iterdir()) and not is_sweep_dir(out):
         raise MinibotsError(f"--out {out} holds files but is not a sweep directory (no "
-                            f"{SWEEP_FILE}): pass a new or empty directory")
+                            f"{SWEEP_FILE} that minibots sweep wrote): pass a new or empty "
+                            f"directory")
     for cell in sweep.cells:
         saved = cell_dir(out, cell) / "config.yaml"
         if saved.is_file() and saved.read_text() != dump_yaml(cell.config):
@@ -297,17 +300,30 @@ def run_sweep(sweep: Sweep, out: Path, workers: int = 1, scheduler: str | None =
     last run is done, and write sweep.csv.
 
     ``progress(cell_id, runs_done, runs_total)`` is called as tasks finish. Without
-    ``keep_tables`` no Q tables are written (the compact results only).
+    ``keep_tables`` no Q tables are written (the compact results only). DIR is locked
+    meanwhile: a second sweep into it is refused.
     """
     out = Path(out)
     if scheduler:
         check_scheduler(scheduler)
     check_resume(out, sweep)
+    check_writable(out / SWEEP_FILE)
+    out.mkdir(parents=True, exist_ok=True)
+    lock = dirlock.acquire(out)
+    try:
+        return _run_locked(sweep, out, workers, scheduler, progress, keep_tables)
+    finally:
+        lock.release()
+
+
+def _run_locked(sweep: Sweep, out: Path, workers: int, scheduler: str | None,
+                progress: Callable[[str, int, int], None] | None,
+                keep_tables: bool) -> SweepReport:
+    """run_sweep's work, in the sweep directory it has locked."""
     for where in (out, out / "cells", *(cell_dir(out, c) for c in sweep.cells),
                   *(cell_dir(out, c) / "runs" for c in sweep.cells)):
         remove_partials(where)   # temporaries of a sweep killed mid-write
-    write_file(out / SWEEP_FILE, f"# profile: {sweep.profile}\n# --set: {sweep.overrides}\n"
-                                 f"{sweep.text}")
+    write_file(out / SWEEP_FILE, sweep_header(sweep) + sweep.text)
     report = SweepReport()
     total = sum(c.config.train.runs for c in sweep.cells)
     try:

@@ -44,10 +44,11 @@ def assert_refused(result, *fragments: str) -> str:
 
 
 def fake_run_dir(path: Path) -> Path:
-    """A directory carrying a run directory's marker (summary.json with format_version)."""
+    """A directory carrying a run directory's marker (summary.json's format)."""
     path.mkdir(parents=True)
     (path / "config.yaml").write_text("")
-    (path / "summary.json").write_text(json.dumps({"format_version": 1,
+    (path / "summary.json").write_text(json.dumps({"format": "minibots training run",
+                                                   "format_version": 1,
                                                    "status": "complete"}))
     return path
 
@@ -61,18 +62,23 @@ def empty_cfg(tmp_path) -> Path:
 
 # ------------------------------------------------------------------ 1: --overwrite
 
-def test_minibots_directories_are_recognised(tmp_path):
-    assert rundir.is_minibots_dir(fake_run_dir(tmp_path / "run"))
+def test_minibots_directories_are_recognised_by_their_markers_only(tmp_path):
+    assert rundir.directory_kind(fake_run_dir(tmp_path / "run")) == rundir.TRAINING
     (tmp_path / "sweep").mkdir()
-    (tmp_path / "sweep" / "sweep.yaml").write_text("base: x.yaml\n")
-    assert rundir.is_minibots_dir(tmp_path / "sweep")
+    (tmp_path / "sweep" / "sweep.yaml").write_text("# profile: quick\n# --set: []\nbase: x\n")
+    assert rundir.directory_kind(tmp_path / "sweep") == rundir.SWEEP
+    (tmp_path / "sim").mkdir()
+    (tmp_path / "sim" / "summary.json").write_text(json.dumps({"format": "minibots simulation"}))
+    assert rundir.directory_kind(tmp_path / "sim") == rundir.SIMULATION
     other = tmp_path / "other"
     other.mkdir()
-    (other / "summary.json").write_text(json.dumps({"status": "complete"}))
-    assert not rundir.is_minibots_dir(other)
-    (other / "summary.json").write_text("[1, 2]")
-    assert not rundir.is_minibots_dir(other)
-    assert not rundir.is_minibots_dir(tmp_path / "missing")
+    for text in (json.dumps({"status": "complete"}), json.dumps({"format_version": 1}),
+                 "[1, 2]", json.dumps({"format": "minibots"})):
+        (other / "summary.json").write_text(text)
+        assert rundir.directory_kind(other) is None, text
+    (other / "sweep.yaml").write_text("base: x.yaml\n")   # a sweep file copied by hand
+    assert rundir.directory_kind(other) is None
+    assert rundir.directory_kind(tmp_path / "missing") is None
 
 
 @pytest.mark.parametrize("command", ["train", "simulate"])
@@ -117,7 +123,8 @@ def test_sweep_refuses_a_directory_that_is_not_a_sweep(tmp_path):
 def interrupted_run(path: Path) -> Path:
     """A run directory that looks resumable, with a killed writer's temporary in it."""
     fake_run_dir(path)
-    (path / "summary.json").write_text(json.dumps({"format_version": 1,
+    (path / "summary.json").write_text(json.dumps({"format": "minibots training run",
+                                                   "format_version": 1,
                                                    "status": "interrupted"}))
     (path / "checkpoint.npz").write_bytes(b"not read before the options are checked")
     (path / ".checkpoint.npz.x1.partial").write_bytes(b"half")
@@ -239,7 +246,9 @@ def test_training_logs_plain_progress_lines_when_stderr_is_not_a_terminal(tmp_pa
                     *sets(["train.episodes=20000", "eval.curve_points=10",
                            "eval.curve_episodes=5"]))
     assert result.exit_code == 0, result.output
-    lines = result.stderr.splitlines()
+    plan, *lines = result.stderr.splitlines()
+    assert plan == (f"train: scenario a, double Q, 1 run x 20,000 episodes, then 5 test "
+                    f"episodes per run, into {tmp_path / 'run'}")
     assert len(lines) >= 6 and all(line.startswith("training: ") for line in lines), lines
     assert all(" episodes (" in line and "train success" in line for line in lines)
     assert sum("episodes/s, ETA " in line for line in lines) >= 4, lines

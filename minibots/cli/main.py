@@ -23,15 +23,24 @@ def fail(message: str) -> None:
     raise typer.Exit(2)
 
 
+def failure_text(exc: BaseException) -> str:
+    """A MinibotsError's message, or what an OSError (a full disk, a read-only place) did
+    to which file."""
+    if isinstance(exc, OSError) and exc.filename:
+        return f"{exc.filename}: {exc.strerror or exc}"
+    return str(exc)
+
+
 def command(group: typer.Typer, *args, **kwargs):
-    """Register a command of ``group`` whose MinibotsError becomes the one-line error."""
+    """Register a command of ``group`` whose MinibotsError or OSError becomes the one-line
+    error."""
     def decorate(function):
         @functools.wraps(function)
         def run(*a, **k):
             try:
                 return function(*a, **k)
-            except MinibotsError as exc:
-                fail(str(exc))
+            except (MinibotsError, OSError) as exc:
+                fail(failure_text(exc))
         group.command(*args, **kwargs)(run)
         return function
     return decorate

@@ -61,12 +61,12 @@ def simulate(
     from ..physics.output import motion_table, write_sim
     from ..physics.simulate import build_spec, robot_for
     from ..physics.simulate import simulate as run_simulation
-    from ..rundir import check_destination
+    from ..rundir import SIMULATION, check_destination
 
     overrides = list(set_ or []) + ([f"robot.solver.dt_s={dt!r}"] if dt is not None else [])
     try:
         cfg = robot_for(load_config(config, overrides), noise)
-        check_destination(out, overwrite)
+        check_destination(out, overwrite, SIMULATION)
         set_threads(threads)
         spec = build_spec(cfg.robot, pattern, omega, heading, seconds, robots, seed,
                           sample_hz, settle, phase_deg, csv_robots)

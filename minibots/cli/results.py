@@ -8,9 +8,11 @@ from typing import Optional
 
 import typer
 
-from ..errors import MinibotsError
-from .main import app, command, set_threads
+from ..errors import MinibotsError, OutputError
+from .main import app, command, failure_text, set_threads
 from .progress import Bar
+
+GRID_PROGRESS_EPISODES = 100_000   # a grid test this long (per run) shows its progress
 
 
 @command(app)
@@ -54,8 +56,9 @@ def evaluate(
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace existing output "
                                    "files and recordings."),
     threads: int = typer.Option(0, help="Numba threads (0 = all cores)."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar (surrogate / "
-                               "ode)."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar (shown for "
+                               "surrogate / ode, and for grid tests of 100,000 episodes or "
+                               "more)."),
 ) -> None:
     """Test trained tables greedily and write the paper's Table 2 as CSV (and print it)."""
     from .. import evaluate as ev
@@ -80,7 +83,8 @@ def evaluate(
         if record is None:
             record = 0 if physical else 10
         ev.check_request(run, episodes, seed, record, motion, set_ or [], overwrite)
-        with Bar("testing", quiet or not physical, "episodes") as bar:
+        shown = physical or episodes >= GRID_PROGRESS_EPISODES
+        with Bar("testing", quiet or not shown, "episodes") as bar:
             results = ev.run_tests(run, episodes, seed, record, motion, set_ or [],
                                    progress=bar)
         rows = [table2.table_row(r) for r in results]
@@ -152,6 +156,9 @@ def sweep(
         typer.echo(f"interrupted; finished runs are kept in {out}: rerun the same command "
                    f"to train the others", err=True)
         raise typer.Exit(130) from None
+    except (OutputError, OSError) as exc:   # a full disk, say, while the sweep writes
+        raise MinibotsError(f"{failure_text(exc)}; the runs finished before are kept in "
+                            f"{out}: rerun the same command to train the others") from None
     typer.echo(f"{report.runs_trained} runs trained; {len(report.done)} cells completed now, "
                f"{len(report.skipped)} were complete, {len(report.failed)} failed; wrote "
                f"{out / 'sweep.csv'}")

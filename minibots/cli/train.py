@@ -8,7 +8,7 @@ from typing import Optional
 import typer
 
 from ..errors import MinibotsError
-from .main import SET_HELP, app, command, set_threads
+from .main import SET_HELP, app, command, failure_text, set_threads
 from .progress import Bar, training_note
 
 
@@ -21,10 +21,14 @@ def _run_list(text: str | None) -> list[int] | None:
     for part in text.split(","):
         lo, _, hi = part.strip().partition("-")
         try:
-            runs += list(range(int(lo), int(hi or lo) + 1))
+            first, last = int(lo), int(hi or lo)
         except ValueError:
             raise MinibotsError(f"--runs = {text!r}: expected run indices such as 3 or "
                                 f"0,5-7") from None
+        if last < first:
+            raise MinibotsError(f"--runs = {text!r}: the range {part.strip()} is empty "
+                                f"(expected LOW-HIGH with LOW <= HIGH, such as 0,5-7)")
+        runs += range(first, last + 1)
     return runs
 
 
@@ -52,40 +56,43 @@ def train(
     Ctrl-C / SIGTERM; `minibots train --resume DIR` continues from the last one.
     """
     from .. import rundir
-    from ..config import load_config
     from ..report import result_table
-    from ..training import start_state
-    from ..training import train as run_training
+    from .training_writer import TrainingWriter
 
+    if resume is not None:
+        if config is not None or out is not None or set_ or overwrite or runs:
+            raise MinibotsError("--resume DIR takes the config and output from DIR: "
+                                "drop --config, --out, --set, --runs and --overwrite")
+        out = resume
+    elif config is None or out is None:
+        raise MinibotsError("pass --config FILE and --out DIR (or --resume DIR)")
+    set_threads(threads)
+    writer = TrainingWriter(out)
     try:
-        set_threads(threads)
         if resume is not None:
-            if config is not None or out is not None or set_ or overwrite or runs:
-                raise MinibotsError("--resume DIR takes the config and output from DIR: "
-                                    "drop --config, --out, --set, --runs and --overwrite")
-            out = resume
-            state = rundir.load_checkpoint(resume)
-            rundir.check_space(out, state.q.nbytes)
+            writer.resume()
         else:
-            if config is None or out is None:
-                raise MinibotsError("pass --config FILE and --out DIR (or --resume DIR)")
-            state = start_state(load_config(config, set_ or []), _run_list(runs))
-            rundir.start_run(out, state, overwrite)
-        cfg = state.config
+            writer.start(config, set_ or [], _run_list(runs), overwrite)
+        if not quiet:
+            typer.echo("\n".join(writer.plan()), err=True)
         with Bar("training", quiet, "episodes") as bar:
-            result = run_training(cfg, progress=None if bar is None else training_note(bar),
-                                  resume=state,
-                                  checkpoint=lambda r: rundir.write_checkpoint(out, r))
-        if not result.interrupted:
-            doc = rundir.finish_run(out, result)
+            result = writer.train(None if bar is None else training_note(bar))
+        doc = None if result.interrupted else rundir.finish_run(out, result)
     except KeyboardInterrupt:  # a second Ctrl-C: stop at once, keep the last checkpoint
-        typer.echo(f"interrupted; {out} keeps its last checkpoint, if any "
-                   f"(minibots train --resume {out})", err=True)
+        typer.echo(f"interrupted; {writer.kept() or 'nothing was written'}", err=True)
         raise typer.Exit(130) from None
+    except (MinibotsError, OSError) as exc:
+        kept = writer.kept(failed=True)
+        if kept is None and isinstance(exc, MinibotsError):
+            raise
+        raise MinibotsError(failure_text(exc) + (f"; {kept}" if kept else "")) from None
+    finally:
+        writer.release()
     if result.interrupted:
-        typer.echo(f"interrupted after {result.episodes_done:,} of {cfg.train.episodes:,} "
-                   f"episodes; checkpoint saved in {out}. Resume with:\n"
-                   f"  minibots train --resume {out}", err=True)
+        total = result.config.train.episodes
+        during = ("during the final test" if result.episodes_done == total else
+                  f"after {result.episodes_done:,} of {total:,} episodes")
+        typer.echo(f"interrupted {during}; {writer.kept()}", err=True)
         raise typer.Exit(130) from None
     typer.echo(result_table(doc))
     typer.echo(f"wrote {out}")

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..atomic import atomic_dir
 from ..config import dump_yaml
-from ..rundir import check_destination, git_revision, versions
+from ..rundir import FORMATS, SIMULATION, check_destination, git_revision, versions
 from . import layout as L
 from .figure import figure3
 from .simulate import SimResult
@@ -48,6 +48,7 @@ def summary(result: SimResult, options: dict | None = None) -> dict:
     spec = asdict(result.spec)
     spec["cases"] = [c.label for c in result.spec.cases]
     return {
+        "format": FORMATS[SIMULATION],
         "format_version": SIMULATION_VERSION,
         "options": options or {},
         "spec": spec,
@@ -134,7 +135,7 @@ def write_sim(out: Path, result: SimResult, overwrite: bool = False,
     import pandas as pd
 
     out = Path(out)
-    check_destination(out, overwrite)
+    check_destination(out, overwrite, SIMULATION)
     doc = summary(result, options)
     with atomic_dir(out) as tmp:
         (tmp / "config.yaml").write_text(dump_yaml(result.config))

@@ -4,7 +4,7 @@
 the TrainResult every back-end fills, the run indices and the test rows' format.
 """
 
-from .driver import backend_for, train
+from .driver import backend_for, check_backend, train
 from .state import Progress, TrainResult, start_state
 
-__all__ = ["Progress", "TrainResult", "backend_for", "start_state", "train"]
+__all__ = ["Progress", "TrainResult", "backend_for", "check_backend", "start_state", "train"]

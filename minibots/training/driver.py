@@ -8,6 +8,7 @@ import contextlib
 import signal
 import threading
 import time
+from pathlib import Path
 from typing import Protocol
 from collections.abc import Callable, Iterator
 
@@ -15,6 +16,7 @@ import numpy as np
 
 from .. import seeding
 from ..config import Config
+from ..errors import MinibotsError
 from ..kernels.grid import epsilon_at
 from .state import (Progress, TrainResult, add_curve_points, curve_episodes, run_indices,
                     start_state)
@@ -44,23 +46,66 @@ def backend_for(config: Config, chunk_seconds: float = 0.5) -> Backend:
     return MotionBackend(config)
 
 
+class TestStopped(Exception):
+    """A stop request during the final test, which is then abandoned (the training is kept:
+    a resumed training runs the whole test again, from its own streams)."""
+
+
+class StopRequests:
+    """Whether Ctrl-C / SIGTERM asked to stop; while ``abortable`` the request raises
+    TestStopped at once instead (when a kernel call returns)."""
+
+    def __init__(self):
+        self.signals: list[int] = []
+        self.abort = False
+
+    def __call__(self) -> bool:
+        return bool(self.signals)
+
+    def ask(self, signum, frame) -> None:
+        if self.signals and signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        self.signals.append(signum)
+        if self.abort:
+            raise TestStopped
+
+    @contextlib.contextmanager
+    def abortable(self) -> Iterator[None]:
+        """Within: a stop request (or one made before) raises TestStopped."""
+        if self.signals:
+            raise TestStopped
+        self.abort = True
+        try:
+            yield
+        finally:
+            self.abort = False
+
+
+def check_backend(config: Config) -> None:
+    """Refuse, before anything is written, what would stop a training at its first call:
+    under a physical motion model, a missing or mismatched calibration of the surrogate."""
+    backend = backend_for(config)
+    if config.motion.model == "grid":
+        return
+    from ..motion import lockstep
+
+    path = config.motion.calibration
+    if path is not None and not Path(path).is_file():
+        raise MinibotsError(f"motion.calibration = {path}: no such file")
+    lockstep.make_mover(config, config.motion.model, (1, 1, backend.world.cell.shape[0]), 0)
+
+
 @contextlib.contextmanager
-def stop_requests() -> Iterator[Callable[[], bool]]:
+def stop_requests() -> Iterator[StopRequests]:
     """While training, Ctrl-C and SIGTERM only ask the loop to stop after its chunk (so the
     state stays consistent); a second Ctrl-C interrupts at once. Main thread only."""
-    requested = []
+    requests = StopRequests()
     if threading.current_thread() is not threading.main_thread():
-        yield lambda: False
+        yield requests
         return
-
-    def ask(signum, frame):
-        if requested and signum == signal.SIGINT:
-            raise KeyboardInterrupt
-        requested.append(signum)
-
-    previous = {sig: signal.signal(sig, ask) for sig in (signal.SIGINT, signal.SIGTERM)}
+    previous = {sig: signal.signal(sig, requests.ask) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        yield lambda: bool(requested)
+        yield requests
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
@@ -74,9 +119,12 @@ def train(config: Config, progress: Callable[[Progress], None] | None = None,
     with the results it has among all), or continue ``resume``.
 
     Ctrl-C / SIGTERM stop after the current call with ``interrupted`` set. ``checkpoint``
-    is called with the state every ``train.checkpoint_every_s`` seconds and on such a
-    stop. Calls only set how often Python regains control: the tables are identical for
-    any chunking, and after a resume, because each run's generator state persists.
+    is called with the state every ``train.checkpoint_every_s`` seconds, on such a stop
+    and when the training ends, before the final test; a stop during that test abandons it
+    (``interrupted`` set, ``episodes_done`` = train.episodes, no test rows): resumed, only
+    the test runs. Calls only set how often Python regains control: the tables are
+    identical for any chunking, and after a resume, because each run's generator state
+    persists.
     """
     if runs is not None:
         run_indices(config, runs)   # a subset under a physical motion model is refused
@@ -85,7 +133,7 @@ def train(config: Config, progress: Callable[[Progress], None] | None = None,
     result = resume if resume is not None else start_state(config, runs)
     result.interrupted = False
     stops = curve_episodes(t.episodes, config.eval.curve_points)
-    done = result.episodes_done
+    done = first = result.episodes_done
     start = saved = time.perf_counter()
 
     def tick(episodes: int, success_rate: float) -> None:
@@ -119,7 +167,14 @@ def train(config: Config, progress: Callable[[Progress], None] | None = None,
                 saved = time.perf_counter()
             if result.interrupted:
                 return result
-    test_seed = seeding.final_test_seed(config)
-    result.test = backend.test(result, config.eval.episodes,
-                               seeding.states(test_seed, result.runs, seeding.TEST), test_seed)
+        if checkpoint and done > first:   # the training is kept whatever befalls the test
+            checkpoint(result)
+        test_seed = seeding.final_test_seed(config)
+        try:
+            with stop_requested.abortable():
+                result.test = backend.test(result, config.eval.episodes,
+                                           seeding.states(test_seed, result.runs, seeding.TEST),
+                                           test_seed)
+        except TestStopped:
+            result.interrupted = True
     return result

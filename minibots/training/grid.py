@@ -4,6 +4,7 @@ second each (chunking never changes the tables), greedy tests with evaluate_runs
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -15,14 +16,35 @@ from ..world import build_rules, build_world_for
 from .state import TrainResult, stats_to_rows
 
 
+# Robot-steps (at most) of one call of evaluate_runs: about a second of work, after which
+# Python sees Ctrl-C and shows progress.
+TEST_CALL_STEPS = 200_000_000
+
+
+def test_call_episodes(q: np.ndarray, rules: Rules) -> int:
+    """Test episodes per run of one kernel call: a function of the shapes only, so that the
+    results do not depend on the machine (a test of up to 12,500 episodes of 20 runs of
+    four robots is one call)."""
+    return max(1, TEST_CALL_STEPS // (q.shape[0] * q.shape[1] * int(rules.max_steps)))
+
+
 def evaluate_tables(q: np.ndarray, world: World, rules: Rules, episodes: int,
-                    rng: np.ndarray, runs: list[int] | None = None) -> list[dict]:
+                    rng: np.ndarray, runs: list[int] | None = None,
+                    progress: Callable[[int, int], None] | None = None) -> list[dict]:
     """Greedy test of every run's tables on ``episodes`` episodes drawn from ``rng``; rows
-    numbered by ``runs`` as in stats_to_rows."""
+    numbered by ``runs`` as in stats_to_rows. Long tests take several kernel calls (see
+    test_call_episodes), with ``progress(episodes done, episodes)`` of all runs after each."""
     stats = np.zeros((q.shape[0], len(STAT_COLUMNS)))
-    evaluate_runs(q, rng, world, rules, episodes, stats)
-    if stats[:, STAT_COLUMNS.index("start_failed")].any():
-        raise MinibotsError("could not draw start positions satisfying scenario.starts")
+    part = np.zeros_like(stats)
+    step = test_call_episodes(q, rules)
+    for done in range(0, episodes, step):
+        n = min(step, episodes - done)
+        evaluate_runs(q, rng, world, rules, n, part)
+        if part[:, STAT_COLUMNS.index("start_failed")].any():
+            raise MinibotsError("could not draw start positions satisfying scenario.starts")
+        stats += part
+        if progress is not None:
+            progress((done + n) * q.shape[0], episodes * q.shape[0])
     return stats_to_rows(stats, runs)
 
 
@@ -59,5 +81,6 @@ class GridBackend:
                                                  / max(elapsed, 1e-6))))
 
     def test(self, result: TrainResult, episodes: int, rng: np.ndarray, seed: int) -> list[dict]:
-        """Greedy test rows of every run on ``episodes`` episodes from ``rng`` (advanced)."""
+        """Greedy test rows of every run on ``episodes`` episodes from ``rng`` (advanced), in
+        calls short enough for a stop request to be honoured soon."""
         return evaluate_tables(result.q, self.world, self.rules, episodes, rng, result.runs)
