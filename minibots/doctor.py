@@ -60,9 +60,14 @@ def report(warm: bool = False) -> Iterator[str]:
     else:
         yield (f"threading layer: chosen at the first parallel run (configured: "
                f"{numba.config.THREADING_LAYER})")
-    state = "warm" if len(cached) == len(ENTRY_POINTS) else (
-        "cold: the first training compiles the kernels (about 40 s; "
-        "`minibots doctor --warm` does it now)")
+    if len(cached) == len(ENTRY_POINTS):
+        state = "warm"
+    elif cached:
+        state = (f"partly warm: {len(cached)} of {len(ENTRY_POINTS)} entry points cached; the "
+                 f"first training compiles the others (`minibots doctor --warm` does it now)")
+    else:
+        state = ("cold: the first training compiles the kernels (about 40 s; "
+                 "`minibots doctor --warm` does it now)")
     yield f"kernel cache: {folder} ({state})"
     if stale:
         yield f"  {stale} folders of older kernel sources beside it (safe to delete)"

@@ -402,3 +402,47 @@ def test_an_empty_run_range_names_it(tmp_path, empty_config):
     assert_refused(invoke_cli("train", "-c", empty_config, "-o", tmp_path / "run", "--runs",
                               "2-1", *BUDGET), "--runs = '2-1': the range 2-1 is empty")
     assert list(tmp_path.iterdir()) == [empty_config]
+
+
+# ------------------------------------------------------------------ also
+
+@pytest.mark.fast
+def test_doctor_says_partly_warm_when_some_kernels_are_cached(monkeypatch):
+    from minibots import doctor
+
+    monkeypatch.setattr(doctor, "cache_state", lambda: ("/cache", ["learning.evaluate_runs"], 0))
+    assert list(doctor.report())[-1] == (
+        "kernel cache: /cache (partly warm: 1 of 3 entry points cached; the first training "
+        "compiles the others (`minibots doctor --warm` does it now))")
+
+
+@pytest.mark.fast
+@pytest.mark.parametrize("option", ["--physics-robots", "--ode-robots", "--single-episodes"])
+def test_bench_checks_its_options_before_measuring(option):
+    result = invoke_cli("bench", option, -1)
+    assert_refused(result, f"{option} = -1: expected an integer >= 0")
+    assert result.stdout == ""
+
+
+@pytest.mark.fast
+def test_version():
+    from minibots import __version__
+
+    result = invoke_cli("--version")
+    assert result.exit_code == 0 and result.stdout == f"minibots {__version__}\n"
+
+
+@pytest.mark.fast
+def test_an_empty_config_says_what_it_will_train(tmp_path, empty_config, monkeypatch):
+    from minibots import doctor
+    from minibots.cli.training_writer import TrainingWriter
+    from minibots.config import load_config
+    from minibots.training import start_state
+
+    writer = TrainingWriter(tmp_path / "run")
+    writer.state = start_state(load_config(empty_config))
+    monkeypatch.setattr(doctor, "cache_state", lambda: ("/cache", [], 0))
+    assert writer.plan() == [
+        f"train: scenario f, double Q, 20 runs x 25,000,000 episodes, then 1,000 test "
+        f"episodes per run, into {tmp_path / 'run'}",
+        "train: compiling the kernels first (once after installing, about 40 s)"]

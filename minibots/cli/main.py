@@ -13,6 +13,21 @@ app = typer.Typer(
     help="Collaborative tabular (double) Q-learning for vibration-driven mini-robots.",
     no_args_is_help=True, add_completion=False, pretty_exceptions_enable=False)
 
+def _print_version(value: bool) -> None:
+    if value:
+        from .. import __version__
+
+        typer.echo(f"minibots {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def main(version: bool = typer.Option(False, "--version", callback=_print_version,
+                                      is_eager=True, help="Print the version and exit.")
+         ) -> None:
+    """Collaborative tabular (double) Q-learning for vibration-driven mini-robots."""
+
+
 SET_HELP = ("Override a config key, KEY=VALUE with the value parsed as YAML "
             "(e.g. --set reward.k=5 --set scenario=f). Repeatable.")
 
