@@ -401,3 +401,21 @@ def test_bench_prints_throughput_on_a_tiny_budget():
     assert "ratio reference/minibots training time = " in lines[4] or "skipped" in lines[4]
     assert "peak resident memory" in lines[5]
     assert_clean_error(invoke("bench", "--runs", "0"), "train.runs", "0")
+
+
+def test_docs_cli_md_lists_every_option_of_every_command():
+    """docs/cli.md names every option of every command in that command's section."""
+    import typer
+
+    text = (Path(__file__).parents[1] / "docs" / "cli.md").read_text()
+    sections = dict(re.findall(r"^## minibots (\w+)\n(.*?)(?=^## |\Z)", text, re.M | re.S))
+    missing = []
+    for name, command in typer.main.get_command(app).commands.items():
+        subcommands = getattr(command, "commands", {name: command})
+        for sub in subcommands.values():
+            for param in sub.params:
+                for opt in getattr(param, "opts", []):
+                    if opt.startswith("--") and opt != "--help" and \
+                            f"`{opt}" not in sections.get(name, ""):
+                        missing.append(f"{name} {sub.name} {opt}")
+    assert not missing, missing
