@@ -108,10 +108,12 @@ def write_file(path: Path, data: str | bytes) -> None:
 
 
 @contextlib.contextmanager
-def atomic_dir(out: Path) -> Iterator[Path]:
+def atomic_dir(out: Path, replace: bool = True) -> Iterator[Path]:
     """Yield a temporary directory beside ``out`` to fill; it replaces ``out`` on success.
 
     An existing ``out`` is moved aside first and deleted only after the new one is in place.
+    Without ``replace`` an ``out`` that another process made meanwhile is refused (the
+    rename cannot replace a directory that holds files).
     """
     out = Path(out)
     parent = out.resolve().parent
@@ -125,10 +127,16 @@ def atomic_dir(out: Path) -> Iterator[Path]:
                 _fsync(path)
         os.chmod(tmp, _mode(0o777))
         old = None
-        if out.exists():
+        if replace and out.exists():
             old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", suffix=PARTIAL, dir=parent))
             out.rename(old / out.name)
-        tmp.rename(out)
+        try:
+            tmp.rename(out)
+        except OSError:
+            if replace or not out.is_dir():
+                raise
+            raise MinibotsError(f"{out} was created by another process meanwhile: pass "
+                                f"another directory, or --overwrite once it is done") from None
         _fsync(parent)
         if old is not None:
             shutil.rmtree(old)

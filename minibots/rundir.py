@@ -231,11 +231,12 @@ def start_run(out: Path, result: TrainResult, overwrite: bool = False) -> dirloc
     refused."""
     out = Path(out)
     check_destination(out, overwrite)
+    replacing = out.is_dir()   # else a DIR another process makes meanwhile is refused
     check_space(out, result.q.nbytes)
-    old = dirlock.acquire(out) if out.is_dir() else None
+    old = dirlock.acquire(out) if replacing else None
     lock = None
     try:
-        with atomic_dir(out) as tmp:
+        with atomic_dir(out, replace=replacing) as tmp:
             lock = dirlock.acquire(tmp)
             (tmp / "config.yaml").write_text(dump_yaml(result.config))
             (tmp / "summary.json").write_text(json.dumps(summary(result, "running"), indent=2)

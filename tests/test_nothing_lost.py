@@ -87,6 +87,25 @@ def test_a_locked_sweep_directory_is_refused(tmp_path):
         other.wait()
 
 
+@pytest.mark.fast
+def test_a_run_directory_made_meanwhile_by_another_process_is_not_replaced(tmp_path,
+                                                                          monkeypatch):
+    from minibots.config import load_config
+    from minibots.errors import MinibotsError
+    from minibots.training import start_state
+
+    out = tmp_path / "run"
+
+    def another_writer(path, table_bytes):   # between the checks and the rename
+        out.mkdir()
+        (out / "theirs.txt").write_text("theirs\n")
+    monkeypatch.setattr(rundir, "check_space", another_writer)
+    state = start_state(load_config(CONFIGS / "demo.yaml"))
+    with pytest.raises(MinibotsError, match=f"{out} was created by another process meanwhile"):
+        rundir.start_run(out, state)
+    assert snapshot(tmp_path) == {"run": None, "run/theirs.txt": b"theirs\n"}
+
+
 # ------------------------------------------------------------------ 2: the final test
 
 @pytest.fixture(scope="module")
