@@ -465,3 +465,21 @@ def test_an_empty_config_says_what_it_will_train(tmp_path, empty_config, monkeyp
         f"train: scenario f, double Q, 20 runs x 25,000,000 episodes, then 1,000 test "
         f"episodes per run, into {tmp_path / 'run'}",
         "train: compiling the kernels first (once after installing, about 40 s)"]
+
+
+@pytest.mark.fast
+def test_the_progress_bar_keeps_the_count_and_the_eta_on_80_columns():
+    import io
+
+    from rich.console import Console
+
+    from minibots.cli.progress import rich_bar
+
+    console = Console(width=80, record=True, file=io.StringIO(), color_system=None)
+    bar = rich_bar("training", console)
+    task = bar.add_task("training", total=25_000_000,
+                        note="81,000 episodes/s  train success 45%")
+    bar.update(task, completed=12_345_678)
+    console.print(bar.make_tasks_table(bar.tasks))
+    line = console.export_text().splitlines()[0]
+    assert "12345678/25000000" in line and " ETA -:--:--" in line and "81,000" in line

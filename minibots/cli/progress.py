@@ -36,6 +36,26 @@ def _duration(seconds: float) -> str:
     return f"{s // 3600} h {s % 3600 // 60:02d} min"
 
 
+def rich_bar(label: str, console):
+    """The terminal's progress bar: the note (speed, training success) is the column that
+    gives way on a narrow terminal, never the count or the ETA."""
+    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                               TimeElapsedColumn, TimeRemainingColumn)
+    from rich.table import Column
+
+    def whole():
+        return Column(no_wrap=True)
+    return Progress(TextColumn(label, table_column=whole()),
+                    BarColumn(bar_width=20, table_column=whole()),
+                    MofNCompleteColumn(table_column=whole()),
+                    TimeElapsedColumn(table_column=whole()),
+                    TextColumn("ETA", table_column=whole()),
+                    TimeRemainingColumn(table_column=whole()),
+                    TextColumn("{task.fields[note]}",
+                               table_column=Column(no_wrap=True, overflow="ellipsis", ratio=1)),
+                    expand=True, transient=False, console=console)
+
+
 class Bar:
     """Progress on stderr; yields update(done, total, note) (None when quiet). A rich bar
     on a terminal; elsewhere (logs) a plain line at the first update, at every tenth of
@@ -55,13 +75,8 @@ class Bar:
         if self.plain:
             return self._update
         from rich.console import Console
-        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
-                                   TimeElapsedColumn, TimeRemainingColumn)
 
-        self.bar = Progress(TextColumn(self.label), BarColumn(), MofNCompleteColumn(),
-                            TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
-                            TextColumn("{task.fields[note]}"), transient=False,
-                            console=Console(stderr=True))
+        self.bar = rich_bar(self.label, Console(stderr=True))
         self.bar.start()
         self.task = self.bar.add_task(self.label, total=None, note="")
         return self._update
