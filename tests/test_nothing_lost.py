@@ -483,3 +483,16 @@ def test_the_progress_bar_keeps_the_count_and_the_eta_on_80_columns():
     console.print(bar.make_tasks_table(bar.tasks))
     line = console.export_text().splitlines()[0]
     assert "12345678/25000000" in line and " ETA -:--:--" in line and "81,000" in line
+
+
+@pytest.mark.fast
+@pytest.mark.parametrize("args, fragment", [
+    (["--robots", 3], "--robots: not used under motion.action cell (it takes --samples"),
+    (["--decisions", 2, "--set", "motion.action=hold", "--samples", 3],
+     "--samples: not used under motion.action hold (it takes --robots and --decisions"),
+])
+def test_calibrate_refuses_the_options_of_the_other_action(tmp_path, args, fragment):
+    result = invoke_cli("calibrate", "-c", CONFIGS / "physics.yaml", "--out",
+                        tmp_path / "cal.yaml", *args)
+    assert_refused(result, fragment)
+    assert list(tmp_path.iterdir()) == []

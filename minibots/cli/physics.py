@@ -86,6 +86,21 @@ def simulate(
     typer.echo(f"{rate / 1e6:.1f} M robot-substeps/s; wrote {out}")
 
 
+BUDGET_OPTIONS = {"cell": ("samples",), "hold": ("robots", "decisions")}
+
+
+def _check_budget_options(action: str, **given) -> None:
+    """Refuse --samples under held decisions and --robots / --decisions under cell moves:
+    they would be ignored without a word."""
+    unused = [f"--{name}" for name, value in given.items()
+              if value is not None and name not in BUDGET_OPTIONS[action]]
+    if unused:
+        other = "hold" if action == "cell" else "cell"
+        raise MinibotsError(f"{' and '.join(unused)}: not used under motion.action {action} "
+                            f"(it takes {' and '.join('--' + n for n in BUDGET_OPTIONS[action])};"
+                            f" or --set motion.action={other})")
+
+
 @command(app)
 def calibrate(
     config: Path = typer.Option(..., "--config", "-c", help="YAML config file; its robot: "
@@ -94,12 +109,15 @@ def calibrate(
     out: Path = typer.Option(..., "--out", "-o", help="Calibration YAML to write (for "
                              "motion.calibration)."),
     set_: Optional[list[str]] = typer.Option(None, "--set", help=SET_HELP),
-    samples: int = typer.Option(32, help="motion.action cell: noisy moves per situation "
-                                "(the shipped calibration has 128, about 35 min on 2 cores, "
-                                "so that rare stalls show)."),
-    robots: int = typer.Option(64, help="motion.action hold: noisy robots per situation."),
-    decisions: int = typer.Option(4, help="motion.action hold: steady decisions measured "
-                                  "per robot (after one from rest)."),
+    samples: Optional[int] = typer.Option(None, help="motion.action cell: noisy moves per "
+                                          "situation (default 32; the shipped calibration "
+                                          "has 128, about 35 min on 2 cores, so that rare "
+                                          "stalls show)."),
+    robots: Optional[int] = typer.Option(None, help="motion.action hold: noisy robots per "
+                                         "situation (default 64)."),
+    decisions: Optional[int] = typer.Option(None, help="motion.action hold: steady "
+                                            "decisions measured per robot, after one from "
+                                            "rest (default 4)."),
     seed: int = typer.Option(0, help="Seed of the speed-noise streams."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace --out if it exists."),
     threads: int = typer.Option(0, help="Numba threads (0 = all cores)."),
@@ -121,6 +139,11 @@ def calibrate(
         if seed < 0:
             raise MinibotsError(f"--seed = {seed}: expected an integer >= 0")
         cells = cfg.motion.action == "cell"
+        _check_budget_options(cfg.motion.action, samples=samples, robots=robots,
+                              decisions=decisions)
+        samples = 32 if samples is None else samples
+        robots = 64 if robots is None else robots
+        decisions = 4 if decisions is None else decisions
         if cells:
             mc.check_budget(samples)
         else:
