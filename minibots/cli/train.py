@@ -89,10 +89,9 @@ def train(
     finally:
         writer.release()
     if result.interrupted:
-        total = result.config.train.episodes
-        during = ("during the final test" if result.episodes_done == total else
-                  f"after {result.episodes_done:,} of {total:,} episodes")
-        typer.echo(f"interrupted {during}; {writer.kept()}", err=True)
+        during = (" during the final test"
+                  if result.episodes_done == result.config.train.episodes else "")
+        typer.echo(f"interrupted{during}; {writer.kept()}", err=True)
         raise typer.Exit(130) from None
     typer.echo(result_table(doc))
     typer.echo(f"wrote {out}")

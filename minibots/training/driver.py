@@ -46,14 +46,14 @@ def backend_for(config: Config, chunk_seconds: float = 0.5) -> Backend:
     return MotionBackend(config)
 
 
-class TestStopped(Exception):
+class StopDuringTest(Exception):
     """A stop request during the final test, which is then abandoned (the training is kept:
     a resumed training runs the whole test again, from its own streams)."""
 
 
 class StopRequests:
     """Whether Ctrl-C / SIGTERM asked to stop; while ``abortable`` the request raises
-    TestStopped at once instead (when a kernel call returns)."""
+    StopDuringTest at once instead (when a kernel call returns)."""
 
     def __init__(self):
         self.signals: list[int] = []
@@ -67,13 +67,13 @@ class StopRequests:
             raise KeyboardInterrupt
         self.signals.append(signum)
         if self.abort:
-            raise TestStopped
+            raise StopDuringTest
 
     @contextlib.contextmanager
     def abortable(self) -> Iterator[None]:
-        """Within: a stop request (or one made before) raises TestStopped."""
+        """Within: a stop request (or one made before) raises StopDuringTest."""
         if self.signals:
-            raise TestStopped
+            raise StopDuringTest
         self.abort = True
         try:
             yield
@@ -175,6 +175,6 @@ def train(config: Config, progress: Callable[[Progress], None] | None = None,
                 result.test = backend.test(result, config.eval.episodes,
                                            seeding.states(test_seed, result.runs, seeding.TEST),
                                            test_seed)
-        except TestStopped:
+        except StopDuringTest:
             result.interrupted = True
     return result
