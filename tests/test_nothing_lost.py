@@ -496,3 +496,18 @@ def test_calibrate_refuses_the_options_of_the_other_action(tmp_path, args, fragm
                         tmp_path / "cal.yaml", *args)
     assert_refused(result, fragment)
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.fast
+def test_a_long_grid_evaluation_shows_its_progress(tmp_path):
+    from test_evaluate import diagonal_first, make_run
+
+    run = make_run(tmp_path / "run", [diagonal_first])
+    result = invoke_cli("evaluate", "--run", run, "--out", tmp_path / "t.csv", "--episodes",
+                        100_000, "--record", 0)
+    assert result.exit_code == 0, result.output
+    assert result.stderr.splitlines()[-1].startswith(
+        "testing: 100,000/100,000 episodes (100 %)")
+    short = invoke_cli("evaluate", "--run", run, "--out", tmp_path / "t.csv", "--episodes",
+                       1000, "--record", 0, "--overwrite")
+    assert short.exit_code == 0 and short.stderr == ""
