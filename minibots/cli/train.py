@@ -151,9 +151,6 @@ def bench(
     moves' simulated robot-seconds per second."""
     from ..bench import run_bench
 
-    for option, value in (("--runs", runs), ("--episodes", episodes), ("--every", every)):
-        if value < 1:
-            raise MinibotsError(f"{option} = {value}: expected an integer > 0")
     for option, value in (("--single-episodes", single_episodes),
                           ("--surrogate-episodes", surrogate_episodes),
                           ("--physics-robots", physics_robots), ("--ode-robots", ode_robots)):
