@@ -135,7 +135,6 @@ def calibrate(
 
     try:
         cfg = load_config(config, set_ or [])
-        check_output(out, "--out", overwrite)
         if seed < 0:
             raise MinibotsError(f"--seed = {seed}: expected an integer >= 0")
         cells = cfg.motion.action == "cell"
@@ -148,6 +147,7 @@ def calibrate(
             mc.check_budget(samples)
         else:
             cal.check_budget(robots, decisions)
+        check_output(out, "--out", overwrite)
         set_threads(threads)
         with Bar("checks" if cells else "decisions", quiet) as bar:
             doc = (calibrate_moves.calibrate(cfg, samples, seed, progress=bar) if cells
