@@ -16,7 +16,7 @@ import tempfile
 from pathlib import Path
 from collections.abc import Iterator
 
-from .errors import MinibotsError
+from .errors import MinibotsError, OutputError
 
 
 PARTIAL = ".partial"
@@ -93,6 +93,9 @@ def atomic_file(path: Path, suffix: str = "") -> Iterator[Path]:
         os.chmod(tmp, _mode(0o666))
         os.replace(tmp, path)
         _fsync(parent)
+    except OSError as exc:   # a full disk, say: name the file meant, not its temporary
+        tmp.unlink(missing_ok=True)
+        raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
@@ -105,10 +108,12 @@ def write_file(path: Path, data: str | bytes) -> None:
 
 
 @contextlib.contextmanager
-def atomic_dir(out: Path) -> Iterator[Path]:
+def atomic_dir(out: Path, replace: bool = True) -> Iterator[Path]:
     """Yield a temporary directory beside ``out`` to fill; it replaces ``out`` on success.
 
     An existing ``out`` is moved aside first and deleted only after the new one is in place.
+    Without ``replace`` an ``out`` that another process made meanwhile is refused (the
+    rename cannot replace a directory that holds files).
     """
     out = Path(out)
     parent = out.resolve().parent
@@ -122,13 +127,22 @@ def atomic_dir(out: Path) -> Iterator[Path]:
                 _fsync(path)
         os.chmod(tmp, _mode(0o777))
         old = None
-        if out.exists():
+        if replace and out.exists():
             old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", suffix=PARTIAL, dir=parent))
             out.rename(old / out.name)
-        tmp.rename(out)
+        try:
+            tmp.rename(out)
+        except OSError:
+            if replace or not out.is_dir():
+                raise
+            raise MinibotsError(f"{out} was created by another process meanwhile: pass "
+                                f"another directory, or --overwrite once it is done") from None
         _fsync(parent)
         if old is not None:
             shutil.rmtree(old)
+    except OSError as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise OutputError(f"cannot write {out}: {exc.strerror or exc}") from None
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
