@@ -1,151 +1,226 @@
-"""transfer.md: Table 2 under the robot's dynamics from physics_transfer.sh's CSVs.
+"""transfer.md: Table 2 under the robot's dynamics, from physics_transfer.py's run files.
 
-    python experiments/transfer_table.py OUT_DIR [--readme]   # --readme: README's summary too
+    python experiments/transfer_table.py [RUNS_DIR] [--readme]   # --readme: README's summary
 
-For every scenario with grid_<s>.csv, surrogate_<s>.csv and ode_<s>.csv in OUT_DIR: success,
-no failure, path, time to goal, moves per robot, joint steps and failure causes side by
-side. The grid test of a retrained paper run reproduces its committed final test (the same
-seeds and 1,000 episodes); the table says so, comparing each run with its compact result.
+RUNS_DIR (experiments/results/physics_transfer/runs) holds <scenario>/run-<r>.json, one per
+retrained paper-budget run with its tests on the grid, the surrogate (both zone rules)
+and ode. Per scenario and model: mean ± std over the runs done (path and time over
+successful episodes), the failure causes, and where the success goes.
 """
 
 from __future__ import annotations
 
-import csv
 import json
-import math
 import sys
 from pathlib import Path
 
+from minibots.compact import rates
 from minibots.report import plus_minus
 from minibots.rules import MOVE_CAUSES as MOVE_CAUSE_BITS
 from minibots.rules import REPORTED_CAUSES as CAUSES
+from minibots.table2 import aggregate, motion_aggregate
 
-PAPER = Path(__file__).parent / "results" / "paper" / "table2" / "cells"
-MODELS = ("grid", "surrogate", "ode")
+HERE = Path(__file__).resolve().parent
+RUNS = HERE / "results" / "physics_transfer" / "runs"
+MODELS = ("grid", "surrogate", "ode", "surrogate_nearest")
+LABELS = {"grid": "grid", "surrogate": "surrogate", "ode": "ode",
+          "surrogate_nearest": "surrogate, nearest-point zone"}
 MOVE_CAUSES = tuple(name for name, _ in MOVE_CAUSE_BITS)
-
+RUNS_PER_CELL = 20
 
 HEADER = """# Table 2 under the robot's dynamics (cell moves)
 
 The paper-budget double-Q policies of [`../paper/table2`](../paper/table2) (20 runs of
-25,000,000 episodes: the sweep's run directories, or retrained bit for bit from the
-committed cell configs, as the last column checks), each tested
-greedily on the grid, under the `surrogate` and under `ode` with cell moves
-(physics.md 9, `motion.action: cell`; ode at `robot.solver.dt_s` 2.5e-5). Mean ± std over
-runs; path and time over successful episodes. Written by
-`bash experiments/physics_transfer.sh` (`experiments/transfer_table.py`); a scenario
-appears once its three tests are done.
+25,000,000 episodes), each run trained again alone from its cell's committed config and
+checked bit for bit against it (its final grid test equals the committed compact result;
+the last column of the first table), then tested greedily from the test starts of its
+own stream: on the grid (1000 episodes), under the cell-move `surrogate` (1000) and under
+`ode` cell moves (physics.md 9, `motion.action: cell`, `robot.solver.dt_s` 2.5e-5), the zone
+judged as its region (`motion.zone_check: region`, the default). The last model is the
+surrogate on the same episodes under the earlier rule, `motion.zone_check: nearest_point`
+(a centre was in the zone when its nearest lattice point was), which put the zone's
+corner on the midpoint of diagonals the grid allows: [`nearest_point/`](nearest_point/)
+keeps the table measured under that rule at da6c9da. Mean ± std over runs; path and time
+over successful episodes. Written by `python experiments/transfer_table.py --readme` from
+the run files of `python experiments/physics_transfer.py` (`runs/<scenario>/`); a scenario
+appears with the runs done so far.
 
 """
 MOVES_NOTE = """The moves per robot (its path in lattice moves, over successful episodes) are the
-same quantity on all three models: physics.md 9 expects them equal, as the targets are
-lattice points. The joint steps of an episode are its slowest robot's moves (the grid's
+same quantity on every model: physics.md 9 expects them equal, as the targets are lattice
+points. The joint steps of an episode are its slowest robot's moves (the grid's
 evaluation does not count them)."""
 GAPS_HEAD = """Where the success goes (mean rates): the episodes a model loses to failures that only
-continuous motion sees (collision_in_move + zone_in_move + stalled; an episode rarely has
-two) beside the success gap, so a gap the in-move failures account for shows as two
-similar numbers."""
-HOLD_NOTE = """
-Before cell moves (`motion.action: hold`, a heading held for one 2-s decision, 2026-12-13,
-quick-profile policies of 4 runs): scenario a carried over (100 % on all three models),
-b-f did not (0-2 % under surrogate and ode, the episodes running into the decision cap):
-a decision moves the robot a third of a cell, so the tabular state stays put for several
-decisions and the grid policy meets another problem.
-"""
+continuous motion sees (collision, zone and off board in the move, and stalled; an episode
+rarely has two) beside its success gap to the grid, so a gap the in-move failures account
+for shows as two similar numbers."""
 
 
-def pm(row: dict, key: str, digits: int = 1) -> str:
-    m, s = row.get(f"{key}_mean", ""), row.get(f"{key}_std", "")
-    return "-" if m in ("", "nan") else plus_minus(float(m), float(s), digits)
+def pm(row: dict | None, key: str, digits: int = 1) -> str:
+    if not row:
+        return "-"
+    return plus_minus(row.get(f"{key}_mean"), row.get(f"{key}_std", 0.0), digits)
 
 
-def reproduced(scenario: str, grid: dict) -> str:
-    """Whether the retrained runs' grid test equals the committed compact results."""
-    runs = sorted((PAPER / f"algorithm=double,scenario={scenario}" / "runs").glob("run-*.json"))
-    tests = [json.loads(p.read_text())["test"] for p in runs]
-    if len(tests) != int(grid["runs"]):
-        return f"{len(tests)} of {grid['runs']} runs committed"
-    mean = 100.0 * sum(t["success_rate"] for t in tests) / len(tests)
-    paths = [t["path_length_cm"] for t in tests if t["path_length_cm"] is not None]
-    path = sum(paths) / len(paths) if paths else math.nan
-    same = (abs(mean - float(grid["success_rate_mean"])) < 1e-6
-            and (not paths or abs(path - float(grid["path_length_mean"])) < 1e-3))
-    return "yes" if same else f"NO (committed {mean:.2f} %, {path:.3f} cm)"
+def load(runs_dir: Path) -> dict[str, list[dict]]:
+    """The run files of every scenario, in run order."""
+    return {d.name: [json.loads(p.read_text()) for p in sorted(d.glob("run-*.json"))]
+            for d in sorted(runs_dir.iterdir()) if d.is_dir() and any(d.glob("run-*.json"))}
 
 
-README = Path(__file__).resolve().parent.parent / "README.md"
-BEGIN, END = "<!-- transfer (experiments/results/physics_transfer/transfer.md) -->\n", \
-    "<!-- /transfer -->"
-
-
-def readme_table(rows: dict) -> str:
-    """The README's summary: success per model, and the ode episodes' in-move failures."""
-    lines = ["| scenario | success (%) grid | surrogate | ode | failed in the move under ode "
-             "(% of episodes): collision / zone / stalled |", "|---|---|---|---|---|"]
-    for s, r in rows.items():
-        o = r["ode"]
-        lines.append(f"| {s} | {pm(r['grid'], 'success_rate')} | "
-                     f"{pm(r['surrogate'], 'success_rate')} | {pm(o, 'success_rate')} | "
-                     + " / ".join(pm(o, f"{c}_rate") for c in MOVE_CAUSES) + " |")
-    return "\n".join(lines) + "\n"
-
-
-def write_readme(rows: dict) -> None:
-    doc = README.read_text()
-    head, rest = doc.split(BEGIN)
-    README.write_text(head + BEGIN + readme_table(rows) + END + rest.split(END, 1)[1])
+def summarise(docs: list[dict]) -> dict[str, dict]:
+    """Per model: mean / std over the runs that have it, its runs and test episodes."""
+    out = {}
+    for model in MODELS:
+        rows = [rates(doc[model]) for doc in docs if model in doc]
+        if not rows:
+            continue
+        agg = aggregate(rows)
+        if model != "grid":
+            agg |= motion_aggregate(rows)
+        agg["runs"] = len(rows)
+        agg["episodes"] = rows[0].get("test_episodes", 1000)
+        out[model] = agg
+    return out
 
 
 def in_move(row: dict) -> float:
     """Mean % of episodes that failed in a move (the in-move causes summed)."""
-    return sum(float(row[f"{c}_rate_mean"]) for c in MOVE_CAUSES)
+    return sum(row[f"{c}_rate_mean"] for c in MOVE_CAUSES)
 
 
-def main(out: Path, readme: bool = False) -> None:
-    rows = {}
-    for path in sorted(out.glob("ode_*.csv")):
-        s = path.stem.split("_", 1)[1]
-        if all((out / f"{m}_{s}.csv").exists() for m in MODELS):
-            rows[s] = {m: next(csv.DictReader(open(out / f"{m}_{s}.csv"))) for m in MODELS}
-    lines = ["| scenario | success (%) grid | surrogate | ode | no failure (%) grid | "
-             "surrogate | ode | path (cm) grid | surrogate | ode | runs x test episodes "
-             "grid / surrogate / ode | grid test = committed |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for s, r in rows.items():
-        g, u, o = (r[m] for m in MODELS)
+def success_table(summary: dict, docs: dict) -> list[str]:
+    lines = ["| scenario | runs | success (%) grid | surrogate | ode | surrogate, "
+             "nearest-point zone | path (moves) grid | surrogate | ode | test episodes per "
+             "run grid / surrogate / ode | grid test = committed |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for s, r in summary.items():
+        same = all(doc["grid_equals_committed"] for doc in docs[s])
+        episodes = " / ".join(str(r[m]["episodes"]) if m in r else "-"
+                              for m in ("grid", "surrogate", "ode"))
+        ode_runs = f" ({r['ode']['runs']} runs)" if "ode" in r and \
+            r["ode"]["runs"] != r["grid"]["runs"] else ""
         lines.append(
-            f"| {s} | {pm(g, 'success_rate')} | {pm(u, 'success_rate')} | "
-            f"{pm(o, 'success_rate')} | {pm(g, 'no_failure_rate')} | "
-            f"{pm(u, 'no_failure_rate')} | {pm(o, 'no_failure_rate')} | "
-            f"{pm(g, 'path_length', 2)} | {pm(u, 'path_length', 2)} | "
-            f"{pm(o, 'path_length', 2)} | "
-            + " / ".join(f"{r[m]['runs']} x {r[m]['test_episodes']}" for m in MODELS)
-            + f" | {reproduced(s, g)} |")
-    lines += ["", MOVES_NOTE, "", "| scenario | model | time to goal (s) | moves per robot | "
-              "joint steps | "
-              + " | ".join(c.replace("_", " ") + " (%)" for c in CAUSES + MOVE_CAUSES) + " |",
-              "|---|---|---|---|---|" + "---|" * (len(CAUSES) + len(MOVE_CAUSES))]
-    for s, r in rows.items():
-        for m in MODELS:
-            row = r[m]
+            f"| {s} | {r['grid']['runs']} of {RUNS_PER_CELL} | {pm(r['grid'], 'success_rate')} | "
+            f"{pm(r.get('surrogate'), 'success_rate')} | "
+            f"{pm(r.get('ode'), 'success_rate')}{ode_runs} | "
+            f"{pm(r.get('surrogate_nearest'), 'success_rate')} | "
+            + " | ".join(pm(r.get(m), "path_steps", 2) for m in ("grid", "surrogate", "ode"))
+            + f" | {episodes} | {'yes' if same else 'NO'} |")
+    return lines
+
+
+def detail_table(summary: dict) -> list[str]:
+    names = CAUSES + MOVE_CAUSES
+    lines = ["| scenario | model | time to goal (s) | moves per robot | joint steps | "
+             + " | ".join(c.replace("_", " ") + " (%)" for c in names) + " |",
+             "|---|---|---|---|---|" + "---|" * len(names)]
+    for s, r in summary.items():
+        for m, row in r.items():
             causes = [pm(row, f"{c}_rate") for c in CAUSES]
             causes += ["-" if m == "grid" else pm(row, f"{c}_rate") for c in MOVE_CAUSES]
-            lines.append(f"| {s} | {m} | {pm(row, 'time_to_goal_s')} | "
+            lines.append(f"| {s} | {LABELS[m]} | {pm(row, 'time_to_goal_s')} | "
                          f"{pm(row, 'path_steps')} | {pm(row, 'decisions')} | "
                          + " | ".join(causes) + " |")
-    lines += ["", GAPS_HEAD, "", "| scenario | grid - ode (points) | ode episodes failed in "
-              "a move (%) | surrogate - ode (points) | surrogate episodes failed in a move (%) "
-              "|", "|---|---|---|---|---|"]
-    for s, r in rows.items():
-        g, u, o = (float(r[m]["success_rate_mean"]) for m in MODELS)
-        lines.append(f"| {s} | {g - o:.1f} | {in_move(r['ode']):.1f} | {u - o:.1f} | "
-                     f"{in_move(r['surrogate']):.1f} |")
-    text = HEADER + "\n".join(lines) + "\n" + HOLD_NOTE
-    (out / "transfer.md").write_text(text)
+    return lines
+
+
+def gaps_table(summary: dict) -> list[str]:
+    lines = ["| scenario | model | grid - model (points) | episodes failed in a move (%) |",
+             "|---|---|---|---|"]
+    for s, r in summary.items():
+        g = r["grid"]["success_rate_mean"]
+        for m in MODELS[1:]:
+            if m in r:
+                lines.append(f"| {s} | {LABELS[m]} | {g - r[m]['success_rate_mean']:.1f} | "
+                             f"{in_move(r[m]):.1f} |")
+    return lines
+
+
+DYNAMICS_HEAD = """## Learning on the dynamics
+
+Each grid policy of these scenarios trained on under the cell-move surrogate (its own
+tables, 16 parallel episodes per run updating them, exploring at epsilon 0.05 but in the
+last fifth, `experiments/physics_transfer.py` `continue_on_surrogate`), then tested from
+the same test starts (and ode noise streams) as the grid policy. The learning curve is the
+mean over runs of a greedy surrogate test of 1000 episodes at 20 points of the budget."""
+
+
+def dynamics_table(docs: dict) -> list[str]:
+    """Grid-trained against dynamics-trained policies, and the learning curve's budget."""
+    lines = ["| scenario | policy | runs | model | success (%) | collision in move (%) | "
+             "stalled (%) | path (moves) | time to goal (s) |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    curves = []
+    for s, runs in docs.items():
+        trained = [d for d in runs if "dynamics" in d]
+        if not trained:
+            continue
+        for policy, pick in (("grid-trained", lambda d: d), ("dynamics-trained",
+                                                              lambda d: d["dynamics"])):
+            for model in ("surrogate", "ode"):
+                rows = [rates(pick(d)[model]) for d in trained if model in pick(d)]
+                if not rows:
+                    continue
+                agg = aggregate(rows) | motion_aggregate(rows)
+                lines.append(f"| {s} | {policy} | {len(rows)} | {model} | "
+                             f"{pm(agg, 'success_rate')} | {pm(agg, 'collision_in_move_rate')} | "
+                             f"{pm(agg, 'stalled_rate')} | {pm(agg, 'path_steps', 2)} | "
+                             f"{pm(agg, 'time_to_goal_s')} |")
+        episodes = [row["episode"] for row in trained[0]["dynamics"]["curve"]]
+        mean = [100 * sum(d["dynamics"]["curve"][k]["success_rate"] for d in trained)
+                / len(trained) for k in range(len(episodes))]
+        final = mean[-1]
+        settled = next((episodes[k] for k in range(len(mean))
+                        if all(abs(m - final) <= 1.0 for m in mean[k:])), None)
+        points = ", ".join(f"{e // 1000:,}k {m:.0f} %" for e, m in zip(episodes, mean)
+                           if e in episodes[1::4] or e == episodes[-1])
+        curves.append(f"- {s}: {trained[0]['dynamics']['episodes']:,} episodes per run; the "
+                      f"mean curve is within 1 point of its end ({final:.1f} %) from "
+                      f"{settled:,} episodes on; {points}.")
+    return lines + [""] + curves if curves else []
+
+
+def readme_table(summary: dict) -> str:
+    """The README's summary: success per model, and the in-move failures of each."""
+    lines = ["| scenario | runs | success (%) grid | surrogate | ode | surrogate, nearest-point "
+             "zone (the earlier rule) | failed in the move, surrogate (% of episodes): "
+             "collision / zone / off board / stalled |", "|---|---|---|---|---|---|---|"]
+    for s, r in summary.items():
+        u = r.get("surrogate")
+        lines.append(f"| {s} | {r['grid']['runs']} | {pm(r['grid'], 'success_rate')} | "
+                     f"{pm(u, 'success_rate')} | {pm(r.get('ode'), 'success_rate')} | "
+                     f"{pm(r.get('surrogate_nearest'), 'success_rate')} | "
+                     + " / ".join(pm(u, f"{c}_rate") for c in MOVE_CAUSES) + " |")
+    return "\n".join(lines) + "\n"
+
+
+README = HERE.parent / "README.md"
+BEGIN, END = "<!-- transfer (experiments/results/physics_transfer/transfer.md) -->\n", \
+    "<!-- /transfer -->"
+
+
+def write_readme(summary: dict) -> None:
+    doc = README.read_text()
+    head, rest = doc.split(BEGIN)
+    README.write_text(head + BEGIN + readme_table(summary) + END + rest.split(END, 1)[1])
+
+
+def main(runs_dir: Path, readme: bool = False) -> None:
+    docs = load(runs_dir)
+    summary = {s: summarise(d) for s, d in docs.items()}
+    lines = (success_table(summary, docs) + ["", MOVES_NOTE, ""] + detail_table(summary)
+             + ["", GAPS_HEAD, ""] + gaps_table(summary))
+    dynamics = dynamics_table(docs)
+    if dynamics:
+        lines += ["", DYNAMICS_HEAD, ""] + dynamics
+    text = HEADER + "\n".join(lines) + "\n"
+    (runs_dir.parent / "transfer.md").write_text(text)
     print(text)
     if readme:
-        write_readme(rows)
+        write_readme(summary)
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]), "--readme" in sys.argv[2:])
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    main(Path(args[0]) if args else RUNS, "--readme" in sys.argv[1:])

@@ -114,18 +114,24 @@ def _settings(config: Config) -> dict:
             **{key: _reading_value(_reading(config, key)) for key in READINGS}}
 
 
-def _motion_aggregate(ev: Evaluation) -> dict:
-    """motion, its action and the mean / std over runs of the MOTION_MEASURES (physical
-    models)."""
-    if ev.motion == "grid":
-        return {}
-    out = {"motion": ev.motion, "motion_action": ev.run.config.motion.action}
+def motion_aggregate(rows: list[dict]) -> dict:
+    """Mean and population std over runs of the MOTION_MEASURES (rates in percent) of a
+    physical motion model's test rows."""
+    out = {}
     for key in MOTION_MEASURES:
         scale = 100.0 if key in MOVE_RATES else 1.0
-        values = _finite(row[key] * scale for row in ev.rows)
+        values = _finite(row[key] * scale for row in rows)
         out[f"{key}_mean"] = float(np.mean(values)) if values else math.nan
         out[f"{key}_std"] = float(np.std(values)) if values else math.nan
     return out
+
+
+def _motion_aggregate(ev: Evaluation) -> dict:
+    """motion, its action and motion_aggregate (physical models)."""
+    if ev.motion == "grid":
+        return {}
+    return {"motion": ev.motion, "motion_action": ev.run.config.motion.action,
+            **motion_aggregate(ev.rows)}
 
 
 def table_row(ev: Evaluation) -> dict:
