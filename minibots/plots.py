@@ -145,19 +145,26 @@ def plot_curves(run_dirs: list[Path], out: Path, metrics: str = "strict",
 
 # ---------------------------------------------------------------- Figs 6, 10
 
-def _draw_board(ax, rec: dict) -> None:
-    """Board, zone, start areas (tinted per robot) and goals (coloured per robot)."""
+def draw_board(ax, rec: dict, region: bool = False) -> None:
+    """Board, zone, start areas (tinted per robot) and goals (coloured per robot). The zone
+    is its lattice points' cells, or with ``region`` (continuous motion) the rectangle
+    the points span, where a centre fails (motion.zone_check region)."""
     from matplotlib.colors import to_rgba
-    from matplotlib.patches import Circle
+    from matplotlib.patches import Circle, Rectangle
 
     board = int(rec["board_cm"])
     size = board + 1
     image = np.ones((size, size, 4))
     for i, mask in enumerate(rec["starts"]):
         image[mask.T] = to_rgba(robot_colour(i), 0.25)
-    image[rec["zone"].T] = to_rgba("0.45")
+    if not region:
+        image[rec["zone"].T] = to_rgba("0.45")
     ax.imshow(image, origin="lower", extent=(-0.5, board + 0.5, -0.5, board + 0.5),
               interpolation="nearest", zorder=0)
+    if region:
+        xs, ys = np.nonzero(rec["zone"])
+        ax.add_patch(Rectangle((xs.min(), ys.min()), xs.max() - xs.min(), ys.max() - ys.min(),
+                               fc="0.45", ec="none", zorder=0.5))
     radius = float(rec["body_diameter_cm"]) / 2
     for i, (gx, gy) in enumerate(rec["goals"]):
         ax.add_patch(Circle((gx, gy), radius, fill=False, ec=robot_colour(i), lw=1, ls=":"))
@@ -188,7 +195,7 @@ def plot_trajectories(run_dir: Path, out: Path, episodes: int = 4, run: int = 0,
                             f"evaluate with a larger --record)")
     fig = _new_figure(TRAJECTORIES_SIZE)
     ax = fig.subplots()
-    _draw_board(ax, rec)
+    draw_board(ax, rec, region=motion != "grid")
     robots = rec["xs"].shape[-1]
     step_limit = dict(zip(rec["causes"].tolist(), rec["cause_bits"].tolist()))["step_limit"]
     wins = 0

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..plots import DPI, _draw_board, robot_colour
+from ..plots import DPI, draw_board, robot_colour
 from ..rules import FAR, MEDIUM, MEDIUM_CM, NEAR, NEAR_CM
 from ..table2 import ALGORITHM_LABELS, CAUSE_LABELS
 from .episode import Episode, outcome
@@ -69,7 +69,7 @@ class Scene:
         width, height = ANIMATION_SIZE
         side = 0.82 * height                       # the square board axes, inches
         ax = fig.add_axes((0.55 / width, 0.105, side / width, side / height))
-        _draw_board(ax, rec)
+        draw_board(ax, rec, region=ep.motion != "grid")
         board = int(rec["board_cm"])
         radius = float(rec["body_diameter_cm"]) / 2
         margin = radius + 1                        # room for a robot just off the board
