@@ -95,6 +95,7 @@ motion:  # What an action does (physics.md section 8): a lattice move, or one de
   steer_s: 0.1  # action cell: the controller aims the heading at the move's target every steer_s (s); an integer multiple of check_s
   arrive_mm: 0.2  # action cell: a robot has arrived when its centre is this close to its target (mm); then it stops and waits for the others
   move_timeout_s: 60.0  # action cell: a joint step ends after this long (s); the robots not arrived fail with cause stalled
+  cell_solver: fast  # ode, action cell: the integration of the moves. fast: dt 1/60 ms and PGS tolerance 1e-3 in place of the spec's robot.solver.dt_s 1e-5 and pgs_tolerance 1e-7 (when both are at those values), every oracle of docs/robot.md within 1 % of the spec's setting; spec: robot.solver as configured (docs/robot.md, 'Step size')
   zone_check: region  # surrogate / ode: when a centre is in the zone. region: inside the rectangle the zone's lattice points span (physics.md 8-9); nearest_point: its nearest lattice point is a zone point, a reading that forbids the midpoint of a diagonal the grid allows past the zone's corner (docs/motion.md, 'The zone rule')
   board_margin_cm: 0.1  # off board when a centre leaves [-margin, board_cm + margin]: robots start on the board's edge and their centre wobbles by microns while they turn in place
   initial_heading: random  # each robot's heading psi at the start of an episode: random (uniform) or degrees

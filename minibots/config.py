@@ -157,6 +157,12 @@ class Motion:
     move_timeout_s: float = documented(
         "action cell: a joint step ends after this long (s); the robots not arrived fail "
         "with cause stalled", "positive", default=60.0)
+    cell_solver: Literal["fast", "spec"] = documented(
+        "ode, action cell: the integration of the moves. fast: dt 1/60 ms and PGS tolerance "
+        "1e-3 in place of the spec's robot.solver.dt_s 1e-5 and pgs_tolerance 1e-7 (when "
+        "both are at those values), every oracle of docs/robot.md within 1 % of the spec's "
+        "setting; spec: robot.solver as configured (docs/robot.md, 'Step size')",
+        default="fast")
     zone_check: Literal["region", "nearest_point"] = documented(
         "surrogate / ode: when a centre is in the zone. region: inside the rectangle the "
         "zone's lattice points span (physics.md 8-9); nearest_point: its nearest lattice "
@@ -210,12 +216,17 @@ def decision_seconds(config: Config) -> float:
 
 
 def check_motion(config: Config) -> None:
-    """Cross-key checks of the motion: section against the robot's time steps."""
-    m, dt = config.motion, config.robot.solver.dt_s
+    """Cross-key checks of the motion: section against the robot's time steps (those of
+    the fast cell-move setting when it applies)."""
+    from .motion.cell_solver import cell_robot
+
+    m, dt = config.motion, cell_robot(config).solver.dt_s
+    step = ("the dt_s of motion.cell_solver: fast" if dt != config.robot.solver.dt_s
+            else "robot.solver.dt_s")
     n = round(m.check_s / dt)
     if n < 1 or abs(n * dt - m.check_s) > 1e-9 * m.check_s:
         raise ConfigError(f"motion.check_s = {m.check_s!r}: expected an integer multiple "
-                          f"(>= 1) of robot.solver.dt_s = {dt!r}")
+                          f"(>= 1) of {step} = {dt!r}")
     decision = decision_seconds(config)
     k = round(decision / m.check_s)
     if k < 1 or abs(k * m.check_s - decision) > 1e-9 * decision:

@@ -1,6 +1,7 @@
 """``minibots calibrate`` for cell moves: every situation's moves, measured under ode.
 
-Noisy robots of the config's robot: section make every situation of ``move_calibration``
+Noisy robots of the config's robot: section (integrated as motion.cell_solver says; the
+document records the solver used) make every situation of ``move_calibration``
 (``samples`` moves each) in one RobotBatch, with the lockstep kernels of ``motion.action:
 cell`` (``lockstep.play_moves``) on the empty part of the built-in single scenario's board:
 the ``after`` situations make the previous move first (from rest, facing it), the
@@ -16,6 +17,7 @@ import numpy as np
 
 from ..config import Config, Scenario, builtin_scenarios, to_dict
 from ..kernels.grid import ACTION_DX, ACTION_DY
+from .cell_solver import cell_robot
 from .move_calibration import (DEPART, FIELDS, FORMAT, SITUATIONS, TURNS, VERSION,
                                check_budget, name)
 
@@ -148,7 +150,7 @@ def calibrate(config: Config, samples: int = 32, seed: int = 0,
     return {"format": FORMAT, "version": VERSION, "samples": samples, "seed": seed,
             "motion": {"check_s": m.check_s, "steer_s": m.steer_s, "arrive_mm": m.arrive_mm,
                        "move_timeout_s": m.move_timeout_s},
-            "robot": to_dict(config.robot),
+            "robot": to_dict(cell_robot(_move_config(config))),
             "situations": {name(sit): {f: [round(float(v), 6) for v in data[f][k]]
                                        for f in FIELDS}
                            for k, sit in enumerate(SITUATIONS)}}

@@ -33,6 +33,7 @@ from ..kernels.grid import Rules, World
 from ..physics import layout as L
 from ..physics.batch import RobotBatch
 from ..rules import MOVE_CAUSES
+from .cell_solver import cell_robot
 from ..kernels.motion.cells import aim, check_moves, end_moves, ode_moves
 from ..kernels.motion.slots import (MOTION_STAT_COLUMNS, Geometry, Slots, begin_decisions,
                       check_decisions, end_decisions, make_slots)
@@ -79,10 +80,11 @@ def checks_per_decision(config: Config) -> int:
 
 class OdeMover:
     """The ``ode`` model: every robot of every slot in one RobotBatch, steered by the
-    rotate-then-translate heading logic of physics.md section 4.3."""
+    rotate-then-translate heading logic of physics.md section 4.3 (cell moves at the
+    step and tolerance of motion.cell_solver, ``cell_solver.cell_robot``)."""
 
     def __init__(self, config: Config, shape: tuple[int, int, int], seed: int):
-        robot = config.robot
+        robot = cell_robot(config)
         if config.motion.decision_s is not None:
             from dataclasses import replace
 
