@@ -172,12 +172,16 @@ def test_bench_measures_the_physics_integration():
     assert "one thread" in lines[4] and "python twin" in lines[5] and "faster" in lines[5]
 
 
-def test_bench_measures_ode_cell_moves():
-    """8 lone robots, one move each (the 8 actions): about 6.8-45 simulated s each."""
-    result = CliRunner().invoke(app, ["bench", "--no-training", "--ode-robots", "8"])
+def test_bench_measures_ode_cell_moves_under_the_spec_and_the_fast_setting():
+    """2 lone robots, one move each (straight, diagonal): about 6.8-45 simulated s each,
+    under every setting of motion.bench.SETTINGS side by side."""
+    result = CliRunner().invoke(app, ["bench", "--no-training", "--ode-robots", "2"])
     assert result.exit_code == 0, result.stderr
-    line = result.stdout.strip()
-    assert line.startswith("ode cell moves: ") and "simulated robot-s per wall s" in line
-    robot_s = float(line.split("one move each from rest: ")[1].split(" robot-s")[0]
-                    .replace(",", ""))
-    assert 8 * 6.5 < robot_s < 8 * 60.0
+    head, spec, fast, coarse = result.stdout.strip().splitlines()
+    assert head.startswith("ode cell moves: 2 lone robots") and "best of 3" in head
+    assert spec.lstrip().startswith("spec (dt 1e-5 s, tol 1e-7)") and "1.00x the spec's" in spec
+    assert fast.lstrip().startswith("fast (dt 1/60 ms") and coarse.lstrip().startswith("dt 2.5e-5")
+    for line in (spec, fast, coarse):
+        assert "simulated robot-s per wall s" in line
+        robot_s = float(line.split("; ")[1].split(" robot-s")[0].replace(",", ""))
+        assert 2 * 6.5 < robot_s < 2 * 60.0

@@ -138,7 +138,8 @@ def bench(
                                        "1000; 0 skips it)."),
     ode_robots: int = typer.Option(0, help="Also measure ode cell moves: this many lone "
                                    "robots, one move each, in simulated robot-seconds per "
-                                   "second (make bench: 256; 0 skips it)."),
+                                   "second, under the spec's solver and motion.cell_solver "
+                                   "fast side by side (make bench: 256; 0 skips it)."),
 ) -> None:
     """Measure training throughput: episodes/s and robot-steps/s, all cores and one thread;
     optionally surrogate training, the physics integration's robot-substeps/s and ode cell
@@ -155,7 +156,7 @@ def bench(
         for line in run_physics_bench(robots=physics_robots):
             typer.echo(line)
     if ode_robots:
-        from ..bench import run_ode_moves_bench
+        from ..motion.bench import run_ode_moves_bench
 
         for line in run_ode_moves_bench(ode_robots):
             typer.echo(line)
