@@ -5,6 +5,7 @@ selectable (benchmarks/ode_settings.py has the full measurement)."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -24,8 +25,7 @@ CASES = ([(p, w) for w in (900.0, 1000.0, 1050.0, 1100.0) for p in ("fwd", "cw")
 
 
 def quiet(robot: Robot) -> Robot:
-    from dataclasses import replace
-
+    """``robot`` with the speed noise off (the oracles are deterministic)."""
     return replace(robot, control=replace(robot.control, noise=0.0))
 
 

@@ -1,10 +1,10 @@
 """The step and friction tolerance of ode cell moves (``motion.cell_solver``).
 
 ``fast`` integrates cell moves at dt 1/60 ms with PGS tolerance FAST_PGS_TOLERANCE: every
-oracle of docs/robot.md section 6 within 1 % of the spec's setting and the moves' durations
-within 1 % of it (``benchmarks/ode_settings.py``); it replaces robot.solver's step and
-tolerance only while both are the spec's (1e-5 s, 1e-7). ``spec`` keeps ``robot.solver`` as
-configured. The ``robot:`` defaults stay the spec's.
+oracle of docs/robot.md section 6 within 1 % of the spec's setting and the calibration
+moves' mean duration within 0.3 % of it (``benchmarks/ode_settings.md``); it replaces
+robot.solver's step and tolerance only while both are the spec's (1e-5 s, 1e-7). ``spec``
+keeps ``robot.solver`` as configured. The ``robot:`` defaults stay the spec's.
 """
 
 from __future__ import annotations
