@@ -10,8 +10,9 @@ fails) and then tested greedily, on the test starts of its own stream:
     grid                   its final test (eval.episodes, 1000)
     surrogate              the cell-move surrogate, 1000 episodes, motion.zone_check region
     surrogate_nearest      the same episodes under the earlier zone_check nearest_point
-    ode                    ode cell moves, --ode-episodes per run (0: not tested),
-                           robot.solver.dt_s 2.5e-5
+    ode                    ode cell moves, --ode-episodes per run (0: not tested), at
+                           the default motion.cell_solver (fast: dt 1/60 ms, PGS
+                           tolerance 1e-3; the runs of 2026-12-22 made before it: dt 2.5e-5)
     dynamics               for the scenarios of DYNAMICS_EPISODES: the policy trained on
                            under the surrogate (continue_on_surrogate), with its learning
                            curve, then tested under the surrogate and ode as above
@@ -39,7 +40,6 @@ PAPER = ROOT / "results" / "paper" / "table2" / "cells"
 OUT = ROOT / "results" / "physics_transfer" / "runs"
 SCENARIOS = ("c", "a", "b", "e", "d", "f")
 SURROGATE_EPISODES = 1000
-ODE_DT_S = 2.5e-5        # speeds within 0.5 % of dt 1e-5; the move calibration's dt
 ODE_PURPOSE = 7          # seeding purpose of a run's ode noise streams
 DYNAMICS_EPSILON = 0.05  # exploration while a grid policy goes on learning on the surrogate
 DYNAMICS_SEED = 1_000_000
@@ -100,9 +100,7 @@ def clean(row: dict) -> dict:
 
 def tests_of(config, ode_episodes: int, nearest: bool = True) -> dict:
     """The tests of a policy trained for ``config``: name -> (config, episodes)."""
-    ode = replace(config, motion=replace(config.motion, model="ode"),
-                  robot=replace(config.robot, solver=replace(config.robot.solver,
-                                                             dt_s=ODE_DT_S)))
+    ode = replace(config, motion=replace(config.motion, model="ode"))
     tests = {"surrogate": (replace(config, motion=replace(config.motion, model="surrogate")),
                            SURROGATE_EPISODES)}
     if nearest:
@@ -140,6 +138,7 @@ def transfer_run(scenario: str, run: int, ode_episodes: int, dynamics: bool) -> 
     from minibots import compact, seeding
     from minibots.config import load_config
     from minibots.kernels import SOURCE_KEY
+    from minibots.motion.cell_solver import cell_robot
     from minibots.rundir import git_revision
     from minibots.training import train
 
@@ -158,7 +157,7 @@ def transfer_run(scenario: str, run: int, ode_episodes: int, dynamics: bool) -> 
     doc = {"scenario": scenario, "run": run, "git_revision": git_revision(),
            "kernels": SOURCE_KEY, "train_seed": committed["train_seed"],
            "run_test_seed": committed["run_test_seed"], "grid_equals_committed": True,
-           "grid": grid, "ode_dt_s": ODE_DT_S}
+           "grid": grid, "ode_dt_s": cell_robot(config).solver.dt_s}
     doc |= run_tests(result.q, tests_of(config, ode_episodes), master, run, seconds)
     budget = DYNAMICS_EPISODES.get(scenario, 0) if dynamics else 0
     if budget:

@@ -35,7 +35,8 @@ The paper-budget double-Q policies of [`../paper/table2`](../paper/table2) (20 r
 checked bit for bit against it (its final grid test equals the committed compact result;
 the last column of the first table), then tested greedily from the test starts of its
 own stream: on the grid (1000 episodes), under the cell-move `surrogate` (1000) and under
-`ode` cell moves (physics.md 9, `motion.action: cell`, `robot.solver.dt_s` 2.5e-5), the zone
+`ode` cell moves (physics.md 9, `motion.action: cell`; each run file records the ode step
+`ode_dt_s`: 2.5e-5 s for c's runs 0-1, the default 1/60 ms from 2026-12-22 on), the zone
 judged as its region (`motion.zone_check: region`, the default). The last model is the
 surrogate on the same episodes under the earlier rule, `motion.zone_check: nearest_point`
 (a centre was in the zone when its nearest lattice point was), which put the zone's

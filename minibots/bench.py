@@ -15,11 +15,12 @@ from .training import TrainResult, train
 
 
 def _config(scenario: str, algorithm: str, runs: int, episodes: int, every: int,
-            motion: str = "grid") -> Config:
+            motion: str = "grid", action: str = "hold") -> Config:
     """A bench training config; under the surrogate an action holds a heading for one
-    decision (the measurement predates cell moves, so its figures stay comparable)."""
+    decision by default (the first surrogate measurement predates cell moves, so its
+    figures stay comparable), or with ``action`` cell is a cell move."""
     return from_dict({"scenario": scenario, "algorithm": algorithm,
-                      "motion": {"model": motion, "action": "hold"},
+                      "motion": {"model": motion, "action": action},
                       "train": {"runs": runs, "episodes": episodes, "epsilon": {"every": every}},
                       "eval": {"curve_points": 0, "episodes": 1}})
 
@@ -109,3 +110,10 @@ def run_bench(scenario: str, algorithm: str, runs: int, episodes: int, every: in
                f"({runs} runs x {surrogate_episodes:,} episodes, epsilon.every {scaled_every}, "
                f"{motion.robot_steps / (motion.episodes_done * runs):.0f} robot-decisions per "
                f"episode; {steps_m / steps:.2f}x the grid's robot-steps/s)")
+        train(_config(scenario, algorithm, 1, 2, 1, "surrogate", "cell"))
+        cells = train(_config(scenario, algorithm, runs, surrogate_episodes, scaled_every,
+                              "surrogate", "cell"))
+        eps_c, steps_c = _rates(cells)
+        yield (f"  cell moves: {eps_c:>10,.0f} episodes/s {steps_c / 1e6:7.2f} M robot-moves/s "
+               f"(the surrogate of cell moves, the same work; {steps_c / steps:.3f}x the "
+               f"grid's robot-steps/s)")

@@ -2,7 +2,7 @@
 
 ``fast`` integrates cell moves at dt 1/60 ms with PGS tolerance FAST_PGS_TOLERANCE: every
 oracle of docs/robot.md section 6 within 1 % of the spec's setting and the calibration
-moves' mean duration within 0.3 % of it (``benchmarks/ode_settings.md``); it replaces
+moves' mean duration within 0.3 % of it (``benchmarks/README.md``, "ode settings"); it replaces
 robot.solver's step and tolerance only while both are the spec's (1e-5 s, 1e-7). ``spec``
 keeps ``robot.solver`` as configured. The ``robot:`` defaults stay the spec's.
 """
