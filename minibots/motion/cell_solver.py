@@ -10,9 +10,12 @@ keeps ``robot.solver`` as configured. The ``robot:`` defaults stay the spec's.
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
-from ..config import Config
 from ..physics.params import Robot, Solver
+
+if TYPE_CHECKING:
+    from ..config import Config
 
 FAST_DT_S = 1e-3 / 60            # 60 steps per control period of 1 ms
 FAST_PGS_TOLERANCE = 1e-3
