@@ -198,7 +198,9 @@ def evaluate_run(run: LoadedRun, episodes: int, seed: int | None = None,
     if record:
         from .trajectories import record_runs
 
-        recording = record_runs(run.q, rng.copy(), world, rules, episodes, record)
+        replay = None if progress is None else (
+            lambda done, total: progress(done, total, "replaying the episodes to record"))
+        recording = record_runs(run.q, rng.copy(), world, rules, episodes, record, replay)
         n = recording.stats[:, STAT_COLUMNS.index("episodes")]
         got = [recording.stats[:, STAT_COLUMNS.index(k)] / n for k in ("success", "no_failure")]
         expected = [[r[f"{k}_rate"] for r in rows] for k in ("success", "no_failure")]

@@ -61,13 +61,17 @@ class Recording:
 
 
 def record_runs(q: np.ndarray, rng: np.ndarray, world: World, rules: Rules, episodes: int,
-                record: int) -> Recording:
+                record: int, progress=None) -> Recording:
     """Play every run's ``episodes`` greedy test episodes from generator states ``rng``
     (advanced in place, as evaluate_runs would) and record them.
 
     q has the kernels' shape (runs, robots, states, tables, 8); the first ``record``
-    episodes of each run keep their full paths.
+    episodes of each run keep their full paths. Long replays take several kernel calls
+    (the first holds every recorded episode), so Ctrl-C is seen between them, with
+    ``progress(episodes done, episodes)`` of all runs after each.
     """
+    from .training.grid import test_call_episodes
+
     runs, robots = q.shape[0], q.shape[1]
     record = min(record, episodes)
     steps_max = rules.max_steps
@@ -82,7 +86,20 @@ def record_runs(q: np.ndarray, rng: np.ndarray, world: World, rules: Rules, epis
         neighbour_sum=np.zeros((runs, robots, NEIGHBOUR_BINS)),
         neighbour_count=np.zeros((runs, robots, NEIGHBOUR_BINS), np.int64),
         stats=np.zeros((runs, len(STAT_COLUMNS))))
-    record_episodes(q, rng, world, rules, episodes, rec.xs, rec.ys, rec.rewards, rec.steps,
-                    rec.flags, rec.robot_flags, rec.arrival, rec.neighbour_sum,
-                    rec.neighbour_count, rec.stats)
+    recorded = (rec.xs, rec.ys, rec.rewards, rec.steps, rec.flags, rec.robot_flags,
+                rec.arrival)
+    part = np.zeros_like(rec.stats)
+    done = 0
+    while done < episodes:
+        n = min(max(test_call_episodes(q, rules), record) if done == 0
+                else test_call_episodes(q, rules), episodes - done)
+        record_episodes(q, rng, world, rules, n, *recorded, rec.neighbour_sum,
+                        rec.neighbour_count, part)
+        rec.stats += part
+        if part[:, STAT_COLUMNS.index("start_failed")].any():
+            break
+        recorded = tuple(a[:, :0] for a in recorded)   # only the first call records
+        done += n
+        if progress is not None:
+            progress(done * q.shape[0], episodes * q.shape[0])
     return rec

@@ -278,6 +278,31 @@ def test_recorded_episodes_are_the_evaluated_ones(overrides):
             assert (rec.xs[r, e, n:] == rec.xs[r, e, n]).all()
 
 
+def test_a_long_replay_takes_several_calls_and_records_the_same(monkeypatch):
+    """Replays longer than one kernel call (TEST_CALL_STEPS lowered to about 40 episodes)
+    record the same episodes, neighbour bins and counts as one call, with progress."""
+    from minibots.training import grid as grid_backend
+
+    cfg = from_dict({"scenario": "f", "train": {"episodes": 1500, "runs": 2, "seed": 3,
+                                                "epsilon": {"every": 3}},
+                     "eval": {"episodes": 10, "curve_points": 0}})
+    result = train(cfg)
+    world, rules = build_world_for(cfg), build_rules(cfg)
+    rng = seeding.states(1, 2, seeding.TEST)
+    whole = record_runs(result.q, rng.copy(), world, rules, 300, 7)
+    monkeypatch.setattr(grid_backend, "TEST_CALL_STEPS", 2 * 4 * rules.max_steps * 40)
+    seen = []
+    parts = record_runs(result.q, rng.copy(), world, rules, 300, 7,
+                        lambda done, total: seen.append((done, total)))
+    assert seen[0] == (80, 600) and seen[-1] == (600, 600) and len(seen) == 8
+    for name in ("xs", "ys", "rewards", "steps", "flags", "robot_flags", "arrival",
+                 "neighbour_count"):
+        np.testing.assert_array_equal(getattr(parts, name), getattr(whole, name), name)
+    np.testing.assert_allclose(parts.neighbour_sum, whole.neighbour_sum, rtol=1e-12)
+    counts = [STAT_COLUMNS.index(k) for k in ("episodes", "success", "no_failure")]
+    np.testing.assert_array_equal(parts.stats[:, counts], whole.stats[:, counts])
+
+
 def test_recorded_paths_and_neighbour_bins_of_a_known_policy(tmp_path):
     run = make_run(tmp_path / "fixed", [diagonal_first], starts=FIXED_STARTS)
     evaluation = run_rows(run, 12, record=3)
