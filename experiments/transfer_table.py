@@ -188,9 +188,10 @@ def readme_table(summary: dict) -> str:
              "zone (the earlier rule) | failed in the move, surrogate (% of episodes): "
              "collision / zone / off board / stalled |", "|---|---|---|---|---|---|---|"]
     for s, r in summary.items():
-        u = r.get("surrogate")
+        u, o = r.get("surrogate"), r.get("ode")
+        ode = pm(o, "success_rate") + (f" ({o['runs']} runs x {o['episodes']})" if o else "")
         lines.append(f"| {s} | {r['grid']['runs']} | {pm(r['grid'], 'success_rate')} | "
-                     f"{pm(u, 'success_rate')} | {pm(r.get('ode'), 'success_rate')} | "
+                     f"{pm(u, 'success_rate')} | {ode} | "
                      f"{pm(r.get('surrogate_nearest'), 'success_rate')} | "
                      + " / ".join(pm(u, f"{c}_rate") for c in MOVE_CAUSES) + " |")
     return "\n".join(lines) + "\n"
