@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Training time of two or more checkouts on the same work, their runs alternating (how the
-# per-count kernels were measured: benchmarks/README.md, "Stop 23"):
+# per-count kernels were measured: benchmarks/README.md, "Kernel A/B"):
 #   bash benchmarks/ab_train.sh CONFIG EPISODES EVERY REPS CHECKOUT... [-- --set KEY=VALUE ...]
 # e.g. bash benchmarks/ab_train.sh configs/single.yaml 5000000 500 3 . ../old -- --set algorithm=single
 # THREADS (default 1) is NUMBA_NUM_THREADS, RUNS (default 1) train.runs. Each checkout

@@ -2,7 +2,7 @@
 # Hashes of what a kernel change must leave bit for bit the same: tiny grid trainings in
 # every reading (tables, curves, test CSVs, recorded episodes) and the motion models (a
 # surrogate test, a surrogate training, an ode test); issue 21's check, extended to every
-# reading in stop 22. Run it for two checkouts and diff:
+# reading on 2026-12-18 (4491e6e). Run it for two checkouts and diff:
 #   bash benchmarks/fingerprint.sh CHECKOUT OUT > CHECKOUT.txt   (about 4 minutes)
 set -euo pipefail
 code=$(cd "$1" && pwd); out=$2; rm -rf "$out"; mkdir -p "$out"; out=$(cd "$out" && pwd)
