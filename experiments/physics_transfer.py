@@ -93,11 +93,6 @@ def done(path: Path, ode_episodes: int, dynamics: bool) -> bool:
     return doc.get("ode", {}).get("test_episodes", 0) >= ode_episodes
 
 
-def clean(row: dict) -> dict:
-    """JSON-safe: NaN (a path without any success) becomes null."""
-    return {k: (None if isinstance(v, float) and v != v else v) for k, v in row.items()}
-
-
 def tests_of(config, ode_episodes: int, nearest: bool = True) -> dict:
     """The tests of a policy trained for ``config``: name -> (config, episodes)."""
     ode = replace(config, motion=replace(config.motion, model="ode"))
@@ -116,6 +111,7 @@ def run_tests(q, tests: dict, master: int, run: int, seconds: dict, prefix: str 
     """Greedy tests of run ``run``'s tables q from its own test stream (and ode noise
     seed), rows by test name; their wall times into ``seconds``."""
     from minibots import seeding
+    from minibots.compact import clean
     from minibots.motion.lockstep import evaluate_motion
 
     rows = {}
@@ -166,7 +162,8 @@ def transfer_run(scenario: str, run: int, ode_episodes: int, dynamics: bool) -> 
         seconds["dynamics_train"] = time.perf_counter() - t0
         doc["dynamics"] = {
             "episodes": budget, "epsilon": DYNAMICS_EPSILON, "seed": DYNAMICS_SEED + run,
-            "robot_steps": more.robot_steps, "curve": [clean(row) for row in more.curve],
+            "robot_steps": more.robot_steps,
+            "curve": [compact.clean(row) for row in more.curve],
             **run_tests(more.q, tests_of(config, ode_episodes, nearest=False), master, run,
                         seconds, "dynamics_")}
     doc["seconds"] = seconds

@@ -14,11 +14,14 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from minibots.compact import rates
 from minibots.report import plus_minus
 from minibots.rules import MOVE_CAUSES as MOVE_CAUSE_BITS
 from minibots.rules import REPORTED_CAUSES as CAUSES
 from minibots.table2 import aggregate, motion_aggregate
+from paper_budget import settled_at
 
 HERE = Path(__file__).resolve().parent
 RUNS = HERE / "results" / "physics_transfer" / "runs"
@@ -172,8 +175,7 @@ def dynamics_table(docs: dict) -> list[str]:
         mean = [100 * sum(d["dynamics"]["curve"][k]["success_rate"] for d in trained)
                 / len(trained) for k in range(len(episodes))]
         final = mean[-1]
-        settled = next((episodes[k] for k in range(len(mean))
-                        if all(abs(m - final) <= 1.0 for m in mean[k:])), None)
+        settled = settled_at(np.array(episodes), np.array(mean), final, 1.0)
         points = ", ".join(f"{e // 1000:,}k {m:.0f} %" for e, m in zip(episodes, mean)
                            if e in episodes[1::4] or e == episodes[-1])
         curves.append(f"- {s}: {trained[0]['dynamics']['episodes']:,} episodes per run; the "

@@ -89,13 +89,13 @@ def documents(result: TrainResult) -> list[dict]:
             "minibots": __version__,
             "git_revision": git_revision(),
             "kernels": SOURCE_KEY,
-            "test": _clean(result.test[k]),
-            "curve": [_clean(row) for row in result.curve if row["run"] == run],
+            "test": clean(result.test[k]),
+            "curve": [clean(row) for row in result.curve if row["run"] == run],
         })
     return docs
 
 
-def _clean(row: dict) -> dict:
+def clean(row: dict) -> dict:
     """JSON-safe floats: NaN (a path without any success) becomes null."""
     return {k: (None if isinstance(v, float) and v != v else v) for k, v in row.items()}
 
