@@ -146,7 +146,7 @@ def transfer_run(scenario: str, run: int, ode_episodes: int, dynamics: bool) -> 
     result = train(config, runs=[run])
     seconds["train"] = time.perf_counter() - t0
     grid = compact.documents(result)[0]["test"]
-    if grid != committed["test"]:
+    if not compact.same_test(grid, committed["test"]):
         raise RuntimeError(f"{scenario} run {run}: the retrained final test differs from "
                            f"the committed one ({grid} != {committed['test']})")
     master = seeding.final_test_seed(config)

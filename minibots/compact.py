@@ -100,6 +100,12 @@ def clean(row: dict) -> dict:
     return {k: (None if isinstance(v, float) and v != v else v) for k, v in row.items()}
 
 
+def same_test(row: dict, committed: dict) -> bool:
+    """Whether a test row (clean) equals a committed one in every key the committed one has
+    (results written before the metric readings existed lack them)."""
+    return set(committed) <= set(row) and all(row[k] == v for k, v in committed.items())
+
+
 def rates(row: dict) -> dict:
     """A test row read back from JSON: null paths (no success) are NaN again."""
     return {k: (float("nan") if v is None else v) for k, v in row.items()}

@@ -37,7 +37,12 @@ MEASURES = {"success_rate": ("success_rate", 100.0),
             "no_failure_rate": ("no_failure_rate", 100.0),
             "path_steps": ("path_steps", 1.0),
             "truncation_rate": ("truncation_rate", 100.0),
-            **{f"{c}_rate": (f"{c}_rate", 100.0) for c in CAUSES}}
+            **{f"{c}_rate": (f"{c}_rate", 100.0) for c in CAUSES},
+            **{"robot_success_rate": ("robot_success_rate", 100.0),
+               "joint_steps": ("joint_steps", 1.0), "all_path_steps": ("all_path_steps", 1.0)}}
+# The metric readings (method.md section 8): tests of this version have them; compact results
+# of older ones do not, and a CSV shows their columns only when some row has a value.
+METRIC_READINGS = ("robot_success_rate", "joint_steps", "all_path_steps")
 # The reading switches of spec section 7 (algorithm has its own column).
 READINGS = ("reward.step_cost", "train.truncation", "env.move_order", "reward.gradient",
             "env.goal_obstacles", "env.parked_obstacles", "train.discount")
@@ -66,12 +71,20 @@ CSV_DECIMALS = {**{f"{stem}{s}": 6 if stem.endswith("_rate") else 4
 METRICS = {  # --metrics: which reading of success and path the Table 2 view shows
     "strict": (("success_rate", "success (%)"), ("path_length", "path (cm)")),
     "paper": (("no_failure_rate", "no failure (%)"), ("path_steps", "path (moves)")),
+    "robots": (("robot_success_rate", "robots at goal (%)"),
+               ("all_path_steps", "path, all robots (moves)")),
+    "joint": (("no_failure_rate", "no failure (%)"), ("joint_steps", "path (joint steps)")),
 }
 METRIC_NOTES = {
     "strict": "success = every robot reached its goal; path in cm over successful episodes",
     "paper": "no failure = success or step-limit truncation; path in moves (1 per step) "
              "over successful episodes",
+    "robots": "robots at goal = share of all robots that reached their goal; path in moves, "
+              "the mean over every robot of every episode",
+    "joint": "no failure as in the paper reading; path = the episode's joint steps (its "
+             "slowest robot's moves) over successful episodes",
 }
+METRIC_NAMES = ", ".join(METRICS)
 ALGORITHM_LABELS = {"double": "Double Q", "double_paper": "Double Q (paper target)",
                     "single": "Single Q"}
 
@@ -93,10 +106,14 @@ def aggregate(rows: list[dict]) -> dict:
     """Mean and population std over runs of every measure, in percent / cm / moves.
 
     ``rows`` hold per-run fractions and paths as ``train.stats_to_rows`` gives them; a
-    path of NaN (a run without success) is left out of the path statistics.
+    path of NaN (a run without success) is left out of the path statistics, and a metric
+    reading that some row lacks (compact results older than it) is NaN.
     """
     out = {}
     for key, (stem, scale) in MEASURES.items():
+        if not all(key in row for row in rows):   # a metric reading some runs lack
+            out[f"{stem}_mean"] = out[f"{stem}_std"] = math.nan
+            continue
         values = _finite(row[key] * scale for row in rows)
         out[f"{stem}_mean"] = float(np.mean(values)) if values else math.nan
         out[f"{stem}_std"] = float(np.std(values)) if values else math.nan
@@ -151,7 +168,8 @@ def per_run_rows(ev: Evaluation) -> list[dict]:
                     "test_seed": ev.seed,
                     "run_test_seed": seeding.run_seed(ev.seed, row["run"], seeding.TEST),
                     "test_episodes": ev.episodes,
-                    **{stem: row[key] * scale for key, (stem, scale) in MEASURES.items()},
+                    **{stem: row.get(key, math.nan) * scale
+                       for key, (stem, scale) in MEASURES.items()},
                     **_settings(c), "run_dir": str(ev.run.path)})
     return out
 
@@ -159,8 +177,10 @@ def per_run_rows(ev: Evaluation) -> list[dict]:
 # ---------------------------------------------------------------- CSV
 
 def columns(rows: list[dict], fixed: tuple[str, ...]) -> list[str]:
-    """CSV columns: the fixed ones, the reading switches that differ from their defaults
-    in some row, then run_dir."""
+    """CSV columns: the fixed ones (a metric reading's only if some row has a value), the
+    reading switches that differ from their defaults in some row, then run_dir."""
+    fixed = tuple(c for c in fixed if not c.startswith(METRIC_READINGS) or any(
+        not (isinstance(row.get(c), float) and math.isnan(row[c])) for row in rows))
     defaults = Config()
     differing = [key for key in READINGS
                  if any(row[key] != _reading_value(_reading(defaults, key)) for row in rows)]
@@ -215,7 +235,7 @@ def table2(rows: list[dict], metrics: str = "strict") -> tuple[list[str], list[l
     """Header and body of the Table 2 view: one row per scenario, for each algorithm
     given (Double Q first, Single Q last) the chosen reading of success and path."""
     if metrics not in METRICS:
-        raise MinibotsError(f"--metrics = {metrics!r}: expected strict or paper")
+        raise MinibotsError(f"--metrics = {metrics!r}: expected one of {METRIC_NAMES}")
     algorithms = [a for a in ALGORITHM_LABELS if any(r["algorithm"] == a for r in rows)]
     labels = _labels(rows)
     order: list[str] = []

@@ -291,6 +291,15 @@ class Tables:
     def row(self, i, t, s):
         return self.q[(i, t)].setdefault(s, [0.0] * 8)
 
+    @classmethod
+    def from_array(cls, q):
+        """Tables holding a kernel run's q (robots, states, tables, actions)."""
+        tables = cls(q.shape[0], q.shape[2])
+        for (i, t), rows in tables.q.items():
+            for s in np.flatnonzero(q[i, :, t, :].any(axis=1)):
+                rows[int(s)] = [float(v) for v in q[i, s, t, :]]
+        return tables
+
     def to_array(self, n_states):
         out = np.zeros((self.n_robots, n_states, self.n_tables, 8))
         for (i, t), rows in self.q.items():
@@ -341,10 +350,11 @@ def learn(tables, config, i, s, a, r, s2, terminal, gamma, rng):
     row[a] = row[a] + config.train.eta * (target - row[a])
 
 
-def naive_episode(tables, w, config, rules, rng, eps):
-    """Play and learn from one training episode.
+def naive_episode(tables, w, config, rules, rng, eps, learning=True):
+    """Play one episode and, if ``learning``, learn from it.
 
-    Returns (robot-steps, success, failure flags, robots parked at the end)."""
+    Returns (robot-steps, success, failure flags, parked flags at the end, moves per
+    robot)."""
     n = len(w["goals"])
     max_steps = config.train.max_steps
     L = config.reward.L
@@ -357,6 +367,7 @@ def naive_episode(tables, w, config, rules, rng, eps):
     state = [encode(w, x[i], y[i], d2[i], 0) for i in range(n)]
     order = list(range(n))              # kept (and reshuffled) from step to step
     actions = [0] * n
+    moves = [0] * n
     robot_steps = 0
     for step in range(max_steps):
         for i in range(n):
@@ -373,13 +384,15 @@ def naive_episode(tables, w, config, rules, rng, eps):
             if parked[i]:
                 continue
             robot_steps += 1
+            moves[i] += 1
             ends = any_fail or arrived[i]
             r, terminal = reward[i], ends
             if last and not ends and config.train.truncation == "fail":
                 r, terminal = -L, True
             s2 = 0 if ends else encode(w, nx[i], ny[i], d2n[i], gn[i])
             disc = gamma_diag if step_len[i] > 1.0 else gamma
-            learn(tables, config, i, state[i], actions[i], r, s2, terminal, disc, rng)
+            if learning:
+                learn(tables, config, i, state[i], actions[i], r, s2, terminal, disc, rng)
             state[i] = s2
             g[i] = gn[i]
         x, y, d2 = nx, ny, d2n
@@ -389,10 +402,31 @@ def naive_episode(tables, w, config, rules, rng, eps):
             if arrived[i]:
                 parked[i] = True
         if any_fail:
-            return robot_steps, False, flags, sum(parked)
+            return robot_steps, False, flags, parked, moves
         if all(parked):
-            return robot_steps, True, 0, n
-    return robot_steps, False, STEP_LIMIT, sum(parked)
+            return robot_steps, True, 0, parked, moves
+    return robot_steps, False, STEP_LIMIT, parked, moves
+
+
+def naive_test(q, config, state, episodes):
+    """Greedy test of one run's kernel tables q from generator state ``state``: the sums
+    of the metric readings (method.md 8) with the episodes and successes, by name."""
+    from minibots.world import build_rules
+
+    rules, w = build_rules(config), naive_world(config)
+    tables, rng = Tables.from_array(q), Xoshiro(state)
+    sums = dict.fromkeys(("episodes", "success", "robots_at_goal_sum", "joint_steps_sum",
+                          "all_path_steps_sum"), 0.0)
+    for _ in range(episodes):
+        _, ok, _, parked, moves = naive_episode(tables, w, config, rules, rng, 0.0,
+                                                learning=False)
+        sums["episodes"] += 1
+        sums["success"] += ok
+        sums["robots_at_goal_sum"] += sum(parked) / len(parked)
+        sums["all_path_steps_sum"] += sum(moves) / len(moves)
+        if ok:
+            sums["joint_steps_sum"] += max(moves)
+    return sums
 
 
 def naive_train(config, episodes=None, run_states=None):
@@ -421,8 +455,9 @@ def naive_train(config, episodes=None, run_states=None):
         events = {flag: 0 for flag in (OFF_BOARD, IN_ZONE, ON_OTHER_GOAL, COLLISION, STEP_LIMIT)}
         events["parked"] = 0
         for e in range(episodes):
-            s, ok, flags, n_parked = naive_episode(tables, w, config, rules, rng,
-                                                   epsilon(config, e))
+            s, ok, flags, parked, _ = naive_episode(tables, w, config, rules, rng,
+                                                    epsilon(config, e))
+            n_parked = sum(parked)
             steps += s
             wins += ok
             events["parked"] += n_parked > 0

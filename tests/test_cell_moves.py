@@ -501,7 +501,10 @@ def test_training_under_cell_moves_learns_the_grid_s_tables_when_every_move_arri
     """The motion models' Q update against the grid's: under the surrogate with a
     calibration whose every move arrives (1 s, no stalls) and a fixed start heading, a
     cell move is a lattice step, so training scenario a (one episode at a time per run)
-    draws and learns exactly what the grid trainer does, table for table."""
+    draws and learns exactly what the grid trainer does, table for table, and tests the
+    same. It holds while no two robots meet mid-move: run 0 of a 1903-episode training
+    parts from the grid in episode 1649, where two straight moves between points 5.1 cm
+    apart pass 5.0 cm apart halfway (collision_in_move, as the robot would)."""
     from minibots.motion import move_surrogate
     from minibots.training import train
 
@@ -512,7 +515,43 @@ def test_training_under_cell_moves_learns_the_grid_s_tables_when_every_move_arri
                                         "initial_heading": 0}})
     doc = _calibration(cfg, 1.0)
     monkeypatch.setattr(move_surrogate, "_load", lambda path: doc)
+    monkeypatch.setattr(lockstep, "EVAL_SLOTS", 1)
     moved = train(cfg)
     assert np.count_nonzero(grid.q) > 1000
     np.testing.assert_array_equal(moved.q, grid.q)
     np.testing.assert_array_equal(moved.counters, grid.counters)
+    # and its final test, played one episode at a time, is the grid's test: every rate,
+    # path and metric reading
+    for mine, theirs in zip(moved.test, grid.test):
+        assert {k: mine[k] for k in theirs} == pytest.approx(theirs, nan_ok=True, rel=0,
+                                                             abs=0)
+
+
+def test_a_test_under_cell_moves_that_all_arrive_tallies_what_the_grid_s_test_does(
+        monkeypatch):
+    """The motion models' test statistics against the grid's: a partly trained policy of
+    scenario a tested on the same episodes (one at a time), every cell move arriving and
+    none meeting another robot on the way, gives the grid's rows exactly, the metric
+    readings (robots at their goal, joint steps, every robot's moves) included."""
+    from minibots.motion import move_surrogate
+    from minibots.training import train
+    from minibots.training.grid import evaluate_tables
+    from minibots.world import build_rules, build_world_for
+
+    base = {"scenario": "a", "eval": {"episodes": 10, "curve_points": 0},
+            "train": {"episodes": 20000, "runs": 2, "seed": 3, "epsilon": {"every": 40}}}
+    grid = train(from_dict(base))
+    cfg = from_dict({**base, "motion": {"model": "surrogate", "action": "cell",
+                                        "initial_heading": 0}})
+    doc = _calibration(cfg, 1.0)
+    monkeypatch.setattr(move_surrogate, "_load", lambda path: doc)
+    monkeypatch.setattr(lockstep, "EVAL_SLOTS", 1)
+    rng = seeding.states(9, 2, seeding.TEST)
+    want = evaluate_tables(grid.q, build_world_for(cfg), build_rules(cfg), 200, rng.copy())
+    got = lockstep.evaluate_motion(grid.q, cfg, "surrogate", 200, rng.copy(), 0)
+    for mine, theirs in zip(got, want):
+        assert 0 < theirs["success_rate"] < theirs["robot_success_rate"] < 1
+        assert mine["collision_in_move_rate"] == 0
+        del theirs["path_length_cm"]   # the calibration's every move is 1 cm long
+        assert {k: mine[k] for k in theirs} == pytest.approx(theirs, nan_ok=True, rel=0,
+                                                             abs=0)

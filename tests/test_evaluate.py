@@ -231,6 +231,30 @@ def test_table2_layout_and_paper_metrics(tmp_path):
     header, body = table2.table2(rows, "paper")
     assert header[1:3] == ["Double Q no failure (%)", "Double Q path (moves)"]
     assert body[0][1:3] == ["100.0 ± 0.0", "10.00 ± 0.00"]
+    # The metric readings. Every robot of diagonal_first moves 10 times and arrives; under
+    # off_board robot 3 leaves the board on the second step, when no robot has arrived and
+    # each has moved twice.
+    header, body = table2.table2(rows, "robots")
+    assert header[1:3] == ["Double Q robots at goal (%)", "Double Q path, all robots (moves)"]
+    assert body == [["a", "100.0 ± 0.0", "10.00 ± 0.00", "50.0 ± 50.0", "6.00 ± 4.00"]]
+    header, body = table2.table2(rows, "joint")
+    assert header[3:5] == ["Single Q no failure (%)", "Single Q path (joint steps)"]
+    assert body == [["a", "100.0 ± 0.0", "10.00 ± 0.00", "50.0 ± 50.0", "10.00 ± 0.00"]]
+
+
+def test_results_without_the_metric_readings_keep_the_csv_they_had(tmp_path):
+    """Compact results written before the metric readings lack them: their CSV has no
+    metric-reading columns (as before), and a mix of runs with and without is NaN."""
+    run = make_run(tmp_path / "run", [diagonal_first, off_board], starts=FIXED_STARTS)
+    (evaluation,) = ev.evaluate([run], 10)
+    assert "robot_success_rate_mean" in table2.csv_text([table2.table_row(evaluation)])
+    old = [{k: v for k, v in row.items() if k not in table2.METRIC_READINGS}
+           for row in evaluation.rows]
+    evaluation.rows = old
+    text = table2.csv_text([table2.table_row(evaluation)])
+    assert not any(m in text for m in table2.METRIC_READINGS)
+    evaluation.rows = [old[0], ev.evaluate([run], 10)[0].rows[1]]
+    assert math.isnan(table2.table_row(evaluation)["robot_success_rate_mean"])
 
 
 def test_default_seed_replays_the_training_test(tmp_path):

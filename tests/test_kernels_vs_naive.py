@@ -493,3 +493,25 @@ def test_train_driver_matches_naive():
     want = naive.naive_train(config)
     for r, (wq, *_) in enumerate(want):
         assert np.array_equal(result.q[r], wq)
+
+
+@pytest.mark.fast
+@pytest.mark.parametrize("scenario, algorithm, episodes", [
+    ("duo", "single", 3000), ("duo", "double", 3000), ("f", "single", 30000)])
+def test_greedy_test_s_metric_readings_match_naive(scenario, algorithm, episodes):
+    """evaluate_runs' metric-reading sums (robots at their goal, the slowest robot's moves
+    of successful episodes, every robot's moves) equal the twin's greedy test of the same
+    tables from the same generator, to the bit."""
+    config = tiny_config(SCENARIOS[scenario], algorithm, {}, episodes=episodes, runs=1,
+                         max_steps=100)
+    world, rules = build_world_for(config), build_rules(config)
+    (q, *_), = kernel_train(config)
+    state = seeding.states(5, 1, seeding.TEST)
+    stats = np.zeros((1, len(learning.STAT_COLUMNS)))
+    learning.evaluate_runs(q[None], state.copy(), world, rules, 200, stats)
+    want = naive.naive_test(q, config, state[0], 200)
+    got = dict(zip(learning.STAT_COLUMNS, stats[0]))
+    assert 0 < want["robots_at_goal_sum"] < 200        # some robots park, not all
+    assert want["success"] > 0 or scenario == "f"      # f: none succeeds at this budget
+    for key, value in want.items():
+        assert got[key] == value, key

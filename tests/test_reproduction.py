@@ -55,8 +55,9 @@ def test_committed_paper_run_is_retrained_bit_for_bit():
     result = train(config, runs=[0])
     got = compact.documents(result)[0]
     for key in ("run", "train_seed", "test_seed", "run_test_seed", "episodes", "robot_steps",
-                "test", "curve"):
+                "curve"):
         assert got[key] == want[key], key
+    assert compact.same_test(got["test"], want["test"])
     recording = compact.record_test(result)
     with np.load(path.with_suffix(".npz")) as saved:
         for field in compact.RECORDING_FIELDS:

@@ -41,8 +41,10 @@ def evaluate(
     markdown: Optional[Path] = typer.Option(None, help="Also write the printed tables as "
                                             "Markdown to this file."),
     metrics: str = typer.Option("strict", help="Reading the printed table shows: strict "
-                                "(success rate, path in cm) or paper (no-failure rate, path "
-                                "in moves); the CSV has both."),
+                                "(success rate, path in cm), paper (no-failure rate, path "
+                                "in moves), robots (share of robots at their goal, moves "
+                                "of every robot of every episode) or joint (no-failure "
+                                "rate, the episode's joint steps); the CSV has them all."),
     record: Optional[int] = typer.Option(None, help="Test episodes per run whose paths are "
                                          "saved, with the nearest-robot distances of all "
                                          "successful ones, to DIR/test_episodes.npz for "
@@ -68,7 +70,8 @@ def evaluate(
 
     try:
         if metrics not in table2.METRICS:
-            raise MinibotsError(f"--metrics = {metrics!r}: expected strict or paper")
+            raise MinibotsError(f"--metrics = {metrics!r}: expected one of "
+                                f"{table2.METRIC_NAMES}")
         outputs = [(out, "--out"), (per_run, "--per-run"), (markdown, "--markdown")]
         outputs = [(p, o) for p, o in outputs if p is not None]
         names = [p.resolve() for p, _ in outputs]

@@ -29,11 +29,15 @@ from .intrinsics import lowest_bit, popcount, prefetch, stack_copy, stack_zeros,
 from .rng import below, bit, next_u64, store_words, u53
 
 # Columns of the per-run test statistics written by evaluate_runs.
+# The last three are the metric readings' sums (method.md section 8): the share of robots at
+# their goal (every episode), the slowest robot's moves (successful episodes) and the mean
+# moves over robots (every episode).
 STAT_COLUMNS = ("episodes", "success", "no_failure", "truncated", "off_board", "zone",
                 "other_goal", "collision", "step_limit", "path_cm_sum", "path_steps_sum",
-                "start_failed")
+                "start_failed", "robots_at_goal_sum", "joint_steps_sum", "all_path_steps_sum")
 _SUCCESS, _NO_FAILURE, _TRUNCATED, _CAUSE0 = 1, 2, 3, 4
 _PATH_CM, _PATH_STEPS, _START_FAILED = 9, 10, 11
+_AT_GOAL, _JOINT_STEPS, _ALL_PATH_STEPS = 12, 13, 14
 assert N_ACTIONS == 8   # an exploring action is the low 3 bits of a draw
 _ACTION_BITS = np.uint64(N_ACTIONS - 1)
 
@@ -355,6 +359,32 @@ def tally(out, flags, success, path_cm, path_steps):
             out[_CAUSE0 + c] += 1.0
 
 
+@njit(**INLINE_JIT)
+def tally_robots(out, success, at_goal, robots, slowest_moves, mean_moves):
+    """Add one test episode's metric readings to ``out``: the share of its robots at their
+    goal, its slowest robot's moves (if it succeeded: its length in joint steps) and the
+    mean moves over its robots (every episode, failed or not)."""
+    out[_AT_GOAL] += at_goal / robots
+    out[_ALL_PATH_STEPS] += mean_moves
+    if success:
+        out[_JOINT_STEPS] += slowest_moves
+
+
+@njit(**INLINE_JIT)
+def tally_grid_robots(out, success, parked, straight, diagonal):
+    """tally_robots from a lattice episode's per-robot parked flags and move counts."""
+    n = parked.shape[0]
+    at_goal = 0
+    slowest = 0
+    total = 0
+    for i in range(n):
+        at_goal += parked[i] != 0
+        moves = straight[i] + diagonal[i]
+        slowest = max(slowest, moves)
+        total += moves
+    tally_robots(out, success, at_goal, n, slowest, total / n)
+
+
 @njit(**SERIAL_JIT)
 def evaluate_run(q, rng, world, rules, episodes, out):
     """Greedy test of one run; out gets the counts and sums named by STAT_COLUMNS."""
@@ -367,6 +397,7 @@ def evaluate_run(q, rng, world, rules, episodes, out):
             out[_START_FAILED] = 1.0
             return
         tally(out, flags, success, path_cm, path_steps)
+        tally_grid_robots(out, success, buf.parked, buf.straight, buf.diagonal)
 
 
 @njit(**PARALLEL_JIT)

@@ -14,7 +14,8 @@ from numba import njit, prange
 
 from .game import Board, start_game, step_game
 from .grid import encode_state
-from .learning import STAT_COLUMNS, episode_over, greedy_action, mean_path, tally
+from .learning import (STAT_COLUMNS, episode_over, greedy_action, mean_path, tally,
+                       tally_grid_robots)
 from .options import JIT, PARALLEL_JIT
 
 _START_FAILED = STAT_COLUMNS.index("start_failed")
@@ -124,6 +125,7 @@ def _record_run(q, rng, world, rules, episodes, xs, ys, rewards, steps, flags_ou
                 break
         path_cm, path_steps = mean_path(straight, diagonal)
         tally(out, flags, success, path_cm, path_steps)
+        tally_grid_robots(out, success, parked, straight, diagonal)
         if success and n > 1:
             _bin_neighbours(px, py, straight, diagonal, n, nn_sum, nn_count)
         if e < record:

@@ -54,8 +54,9 @@ class TrainResult:
 
 
 def stats_to_rows(stats: np.ndarray, runs: list[int] | None = None) -> list[dict]:
-    """Per-run rates (fractions) and path lengths from evaluate_runs' raw counts; rows are
-    numbered by ``runs`` (the run indices of the stats' rows; default 0, 1, ...)."""
+    """Per-run rates (fractions) and path lengths from evaluate_runs' raw counts, the
+    metric readings last (robot_success_rate, joint_steps, all_path_steps: method.md
+    section 8); rows are numbered by ``runs`` (the stats' run indices; default 0, 1, ...)."""
     rows = []
     for k, s in enumerate(stats):
         col = dict(zip(STAT_COLUMNS, s))
@@ -70,6 +71,9 @@ def stats_to_rows(stats: np.ndarray, runs: list[int] | None = None) -> list[dict
         }
         for cause, _ in CAUSES:
             row[f"{cause}_rate"] = col[cause] / n
+        row["robot_success_rate"] = col["robots_at_goal_sum"] / n
+        row["joint_steps"] = col["joint_steps_sum"] / wins if wins else math.nan
+        row["all_path_steps"] = col["all_path_steps_sum"] / n
         rows.append(row)
     return rows
 

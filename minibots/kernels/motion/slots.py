@@ -40,7 +40,7 @@ from numba import njit
 from ...rules import MOVE_CAUSES
 from ..grid import (ACTION_DX, ACTION_DY, COLLISION, IN_ZONE, OFF_BOARD, STEP_LIMIT, ZONE, _counts,
                     cell_outcome, draw_starts, encode_state, epsilon_at, step_reward)
-from ..learning import STAT_COLUMNS, choose_action, tally, update
+from ..learning import STAT_COLUMNS, choose_action, tally, tally_robots, update
 from ..options import INLINE_JIT, JIT, SERIAL_JIT
 from ..rng import uniform
 
@@ -457,11 +457,16 @@ def finish(s, r, p, success, counters, out):
     path = 0.0
     steps = 0.0
     time_s = 0.0
+    at_goal = 0
+    slowest = 0
     for i in range(n):
         path += s.path_cm[r, p, i]
         steps += s.decisions[r, p, i]
         time_s += s.arrive_s[r, p, i]
+        at_goal += s.parked[r, p, i]
+        slowest = max(slowest, s.decisions[r, p, i])
     tally(out, flags, success, path / n, steps / n)
+    tally_robots(out, success, at_goal, n, slowest, steps / n)
     for c in range(_MOVE_BITS.shape[0]):
         if flags & _MOVE_BITS[c]:
             out[_MOVE_CAUSE0 + c] += 1.0
