@@ -18,9 +18,12 @@ from conftest import minibots_exe, run_cli
 pytestmark = pytest.mark.cli
 
 ROOT = Path(__file__).resolve().parents[1]
-# Scenario a, 2 runs: about 1.5 s of training on 2 threads once compiled.
-BUDGET = ["--set", "train.runs=2", "--set", "train.episodes=300000", "--set",
-          "train.epsilon.every=30", "--set", "eval.episodes=50", "--set", "eval.curve_points=4"]
+# Scenario a, 2 runs: about 3 s of training on 2 threads once compiled (2026-12-24), so
+# that a signal sent after the first checkpoint (0.2 s in) always finds it training.
+EPISODES = 1_500_000
+BUDGET = ["--set", "train.runs=2", "--set", f"train.episodes={EPISODES}", "--set",
+          "train.epsilon.every=150", "--set", "eval.episodes=50", "--set",
+          "eval.curve_points=4"]
 
 
 def train_cmd(out, *extra):
@@ -61,20 +64,31 @@ def only_partials(directory):
     return all(p.name.endswith(".partial") for p in no_leftovers(directory))
 
 
-def wait_for(path, timeout=120):
+def wait_for(path, timeout=120, newer_than=None):
+    """Until ``path`` exists (and, given a modification time, was written after it)."""
+    def ready():
+        return path.exists() and (newer_than is None or path.stat().st_mtime_ns > newer_than)
     deadline = time.time() + timeout
-    while not path.exists() and time.time() < deadline:
-        time.sleep(0.02)
-    assert path.exists(), f"{path} never appeared"
+    while not ready() and time.time() < deadline:
+        time.sleep(0.01)
+    assert ready(), f"{path} never appeared"
+
+
+def start_mid_training(out, *extra):
+    """Start a training that checkpoints every 0.2 s and return once its first checkpoint
+    is written: the training is then under way, with most of its episodes to go, so a
+    signal sent now stops it midway whatever the machine's speed."""
+    proc = subprocess.Popen(train_cmd(out, "--set", "train.checkpoint_every_s=0.2", *extra),
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    wait_for(out / "checkpoint.npz")
+    return proc
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_signal_checkpoints_and_resume_completes(tmp_path, reference, sig):
     out = tmp_path / "run"
-    proc = subprocess.Popen(train_cmd(out), cwd=ROOT, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
-    wait_for(out / "summary.json")
-    time.sleep(0.4)
+    proc = start_mid_training(out)
     proc.send_signal(sig)
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
@@ -82,7 +96,7 @@ def test_signal_checkpoints_and_resume_completes(tmp_path, reference, sig):
     assert f"minibots train --resume {out}" in stderr
     doc = json.loads((out / "summary.json").read_text())
     assert doc["status"] == "interrupted"
-    assert 0 < doc["episodes_done"] < 300_000
+    assert 0 < doc["episodes_done"] < EPISODES
     assert (out / "checkpoint.npz").exists() and not (out / "tables.npz").exists()
     assert not no_leftovers(tmp_path)
     result = run_cli("train", "--resume", out, "--quiet", cwd=ROOT)
@@ -91,16 +105,20 @@ def test_signal_checkpoints_and_resume_completes(tmp_path, reference, sig):
 
 
 def test_kill_at_random_moments_then_resume(tmp_path, reference):
-    """kill -9 a few times (the timer checkpoints every 0.2 s), resuming each time."""
+    """kill -9 three times, each at a random moment up to 0.3 s after the process wrote a
+    checkpoint of its own (one every 0.2 s), so always mid-training and sometimes in the
+    middle of writing the next; resuming each time."""
     out = tmp_path / "run"
     rng = random.Random(7)
     cmd = train_cmd(out, "--set", "train.checkpoint_every_s=0.2")
     stopped_midway = 0
-    for _ in range(4):
+    for _ in range(3):
+        before = (out / "checkpoint.npz").stat().st_mtime_ns if (
+            out / "checkpoint.npz").exists() else None
         proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)
-        wait_for(out / "summary.json")
-        time.sleep(rng.uniform(0.3, 1.2))
+        wait_for(out / "checkpoint.npz", newer_than=before)
+        time.sleep(rng.uniform(0.0, 0.3))
         proc.send_signal(signal.SIGKILL)
         proc.wait()
         for path in out.iterdir():   # every file present is whole
@@ -110,27 +128,18 @@ def test_kill_at_random_moments_then_resume(tmp_path, reference):
             elif path.suffix == ".json":
                 json.loads(path.read_text())
         assert only_partials(tmp_path)
-        if json.loads((out / "summary.json").read_text())["status"] == "complete":
-            break
-        stopped_midway += 1
-        if (out / "checkpoint.npz").exists():
-            cmd = [minibots_exe(), "train", "--resume", str(out), "--quiet"]
-        else:   # killed before the first checkpoint: start over
-            cmd = train_cmd(out, "--set", "train.checkpoint_every_s=0.2", "--overwrite")
-    if json.loads((out / "summary.json").read_text())["status"] != "complete":
-        result = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
-        assert result.returncode == 0, result.stderr
-    assert stopped_midway >= 2
+        stopped_midway += json.loads((out / "summary.json").read_text())["status"] != "complete"
+        cmd = [minibots_exe(), "train", "--resume", str(out), "--quiet"]
+    result = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert stopped_midway == 3
     assert_same_results(out, reference)
     assert not no_leftovers(out)    # the resume cleared any killed writer's temporary
 
 
 def test_resume_with_one_thread_matches(tmp_path, reference):
     out = tmp_path / "run"
-    proc = subprocess.Popen(train_cmd(out, "--threads", "2"), cwd=ROOT,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    wait_for(out / "summary.json")
-    time.sleep(0.5)
+    proc = start_mid_training(out, "--threads", "2")
     proc.send_signal(signal.SIGINT)
     assert proc.wait(timeout=60) == 130
     env = {**os.environ, "NUMBA_NUM_THREADS": "1"}
@@ -152,10 +161,7 @@ def test_resume_refusals(tmp_path, reference):
     assert neither.returncode == 2 and "--config FILE and --out DIR" in neither.stderr
     # A checkpoint from other kernels (or another version) is refused before training.
     out = tmp_path / "old"
-    proc = subprocess.Popen(train_cmd(out), cwd=ROOT, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
-    wait_for(out / "summary.json")
-    time.sleep(0.4)
+    proc = start_mid_training(out)
     proc.send_signal(signal.SIGINT)
     assert proc.wait(timeout=60) == 130
     with np.load(out / "checkpoint.npz") as data:
