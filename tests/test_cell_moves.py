@@ -555,3 +555,26 @@ def test_a_test_under_cell_moves_that_all_arrive_tallies_what_the_grid_s_test_do
         del theirs["path_length_cm"]   # the calibration's every move is 1 cm long
         assert {k: mine[k] for k in theirs} == pytest.approx(theirs, nan_ok=True, rel=0,
                                                              abs=0)
+
+
+@pytest.mark.parametrize("algorithm", ["single", "double"])
+def test_fused_cell_move_training_is_the_python_loop_s(monkeypatch, algorithm):
+    """move_play (one kernel call for many joint steps, the runs in parallel) trains and
+    tests exactly as lockstep.play's Python loop of begin_decisions, surrogate_moves and
+    end_moves: scenario d under the shipped calibration, failures in the move included."""
+    from minibots.motion.move_surrogate import MoveSurrogateMover
+    from minibots.training import train
+
+    cfg = from_dict({"scenario": "d", "algorithm": algorithm,
+                     "eval": {"episodes": 40, "curve_points": 2, "curve_episodes": 20},
+                     "train": {"episodes": 600, "runs": 2, "seed": 5},
+                     "motion": {"model": "surrogate", "action": "cell"}})
+    fused = train(cfg)
+    monkeypatch.delattr(MoveSurrogateMover, "play")
+    loop = train(cfg)
+    np.testing.assert_array_equal(fused.q, loop.q)
+    np.testing.assert_array_equal(fused.counters, loop.counters)
+    np.testing.assert_array_equal(fused.rng, loop.rng)
+    assert fused.test == loop.test and fused.curve == loop.curve
+    assert sum(row["collision_in_move_rate"] + row["stalled_rate"] + row["zone_rate"]
+               + row["off_board_rate"] for row in loop.test) > 0

@@ -216,7 +216,7 @@ def play(q: np.ndarray, rng: np.ndarray, world: World, rules: Rules, geo: Geomet
     """Play every run's episodes up to index last_episode (the slots' ``started`` counts
     where each run is), learning if ``learn``; ``progress(ended)`` after each decision
     (or, for a mover with a fused ``play``, after each of its calls)."""
-    if hasattr(mover, "play") and recorder is None and not geo.cell_moves:
+    if hasattr(mover, "play") and recorder is None:
         finished = False
         per_call = max(50, FUSED_ROBOT_DECISIONS // slots.x.size)
         while not finished:

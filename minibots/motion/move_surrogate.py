@@ -22,6 +22,7 @@ import numpy as np
 from .. import seeding
 from ..config import Config
 from ..errors import MinibotsError
+from ..kernels.motion.move_play import move_play
 from ..kernels.motion.move_surrogate import surrogate_moves
 from . import move_calibration as mc
 
@@ -88,4 +89,12 @@ class MoveSurrogateMover:
                         self.last, self.psi)
         self.x_m[:] = slots.x / 100.0
         self.y_m[:] = slots.y / 100.0
+
+    def play(self, q, world, rules, geo, rng, slots, last_episode, learn, counters, stats,
+             checks, max_steps):
+        """lockstep.play's loop of begin_decisions, start, move and end_moves, fused
+        (move_play); the same results. (x_m, y_m are not kept up to date.)"""
+        return move_play(q, world, rules, geo, rng, slots, last_episode, learn, counters,
+                         stats, self.moving, self.table, self.rng, self.last, self.psi,
+                         max_steps)
 
