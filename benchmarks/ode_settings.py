@@ -22,7 +22,7 @@ import numpy as np
 
 from minibots.config import Config
 from minibots.motion import calibrate_moves
-from minibots.motion.move_calibration import SITUATIONS, name
+from minibots.move_situations import SITUATIONS, name
 from minibots.physics import layout as L
 from minibots.physics.batch import PATTERNS, RobotBatch
 from minibots.physics.params import Robot

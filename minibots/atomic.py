@@ -43,6 +43,13 @@ def check_writable(path: Path) -> None:
         raise MinibotsError(f"cannot write {path}: {ancestor} is not writable")
 
 
+def check_file_out(out: Path) -> None:
+    """--out of a figure or animation: not a directory, and writable."""
+    if Path(out).is_dir():
+        raise MinibotsError(f"--out {out} is a directory; expected a file name")
+    check_writable(out)
+
+
 def check_output(path: Path, option: str, overwrite: bool) -> None:
     """A file path that can be written: not a directory, not an existing file unless
     overwrite, below a writable directory (missing parents are created when writing)."""

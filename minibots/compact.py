@@ -68,6 +68,7 @@ def record_test(result: TrainResult):
 def documents(result: TrainResult) -> list[dict]:
     """The compact JSON document of every run of a finished training."""
     from .kernels import SOURCE_KEY
+    from .kernels.learning import ROBOT_STEPS
     from .rundir import git_revision
 
     config = result.config
@@ -85,7 +86,7 @@ def documents(result: TrainResult) -> list[dict]:
             "episodes": result.episodes_done,
             "test_episodes": config.eval.episodes,
             "train_seconds": result.train_seconds / len(result.runs),
-            "robot_steps": int(result.counters[k, 0]),
+            "robot_steps": int(result.counters[k, ROBOT_STEPS]),
             "minibots": __version__,
             "git_revision": git_revision(),
             "kernels": SOURCE_KEY,

@@ -174,8 +174,7 @@ def evaluate_run(run: LoadedRun, episodes: int, seed: int | None = None,
     from .world import build_rules, build_world_for
 
     check_episodes(episodes)
-    if record < 0:
-        raise MinibotsError(f"--record = {record}: expected an integer >= 0")
+    check_record(record)
     config = run.config
     master = master_test_seed(config, seed)
     if run.q is None:
@@ -238,6 +237,12 @@ def check_episodes(episodes: int) -> None:
                             f"{MAX_TEST_EPISODES:,}")
 
 
+def check_record(record: int) -> None:
+    """--record: an integer >= 0."""
+    if record < 0:
+        raise MinibotsError(f"--record = {record}: expected an integer >= 0")
+
+
 def check_request(run_dirs: list[Path], episodes: int = 1000, seed: int | None = None,
                   record: int = 0, motion: str = "grid", overrides: list[str] | None = None,
                   overwrite: bool = True) -> None:
@@ -257,10 +262,9 @@ def check_request(run_dirs: list[Path], episodes: int = 1000, seed: int | None =
             raise MinibotsError(f"--run {d} is given twice")
         seen.add(key)
     check_episodes(episodes)
-    if record < 0:
-        raise MinibotsError(f"--record = {record}: expected an integer >= 0")
-    if seed is not None and seed < 0:
-        raise MinibotsError(f"--seed = {seed}: expected an integer >= 0")
+    check_record(record)
+    if seed is not None:
+        seeding.check_seed(seed)
     for d in run_dirs:  # check them all; keep one directory's tables in memory at a time
         run = load_run(d)
         motion_config(run.config, overrides)

@@ -19,11 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import atomic_file, check_writable
+from .atomic import atomic_file, check_file_out
 from .errors import MinibotsError
 from .recording import RECORDING_FILE, is_success, load_recording, recording_file
 from .rundir import existing_run_dir, load_summary
-from .table2 import ALGORITHM_LABELS
+from .table2 import ALGORITHM_LABELS, check_metrics
 
 DPI = 100
 FORMATS = (".png", ".pdf", ".svg")
@@ -54,9 +54,7 @@ def check_image_path(out: Path) -> None:
     if out.suffix.lower() not in FORMATS:
         raise MinibotsError(f"--out {out}: expected a file name ending in "
                             f"{', '.join(FORMATS)}")
-    if out.is_dir():
-        raise MinibotsError(f"--out {out} is a directory; expected a file name")
-    check_writable(out)
+    check_file_out(out)
 
 
 def _new_figure(size: tuple[float, float]):
@@ -108,8 +106,7 @@ def plot_curves(run_dirs: list[Path], out: Path, metrics: str = "strict",
                 labels: list[str] | None = None) -> Path:
     """Learning curves: mean and std band over runs of success rate and path length
     against training episodes, one colour per run directory."""
-    if metrics not in CURVE_METRICS:
-        raise MinibotsError(f"--metrics = {metrics!r}: expected strict or paper")
+    check_metrics(metrics)
     if labels and len(labels) != len(run_dirs):
         raise MinibotsError(f"{len(labels)} --label for {len(run_dirs)} run directories")
     check_image_path(out)
@@ -327,8 +324,7 @@ def plot_sweep(file: Path, out: Path, x: str = "reward.c", line: str = "reward.k
                metrics: str = "strict") -> Path:
     """Success rate and path length against ``x`` (c), one line per ``line`` value (k),
     with the std over runs as error bars, and both as heatmaps."""
-    if metrics not in SWEEP_METRICS:
-        raise MinibotsError(f"--metrics = {metrics!r}: expected strict or paper")
+    check_metrics(metrics)
     check_image_path(out)
     frame, x, line = _sweep_frame(file, x, line, metrics)
     frame = frame.sort_values([line, x])

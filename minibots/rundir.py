@@ -252,12 +252,18 @@ def start_run(out: Path, result: TrainResult, overwrite: bool = False) -> dirloc
     return lock
 
 
-def lock_run(out: Path) -> dirlock.DirLock:
-    """Lock the training run directory DIR for ``--resume``: refused if it is not one or
-    another process writes it."""
+def _resumed(out: Path) -> Path:
+    """The directory of ``--resume DIR``, refused if there is none."""
     out = Path(out)
     if not out.is_dir():
         raise MinibotsError(f"--resume {out}: not a run directory")
+    return out
+
+
+def lock_run(out: Path) -> dirlock.DirLock:
+    """Lock the training run directory DIR for ``--resume``: refused if it is not one or
+    another process writes it."""
+    out = _resumed(out)
     if directory_kind(out) not in (TRAINING, None):
         raise MinibotsError(f"--resume {out}: a {directory_kind(out)} directory, not a "
                             f"{TRAINING}")
@@ -304,9 +310,7 @@ def load_checkpoint(out: Path) -> TrainResult:
     """The training state saved in DIR, checked to be resumable by this minibots."""
     from .kernels import SOURCE_KEY
 
-    out = Path(out)
-    if not out.is_dir():
-        raise MinibotsError(f"--resume {out}: not a run directory")
+    out = _resumed(out)
     doc = load_summary(out)
     if doc.get("status") == "complete":
         raise MinibotsError(f"--resume {out}: the training is already complete")

@@ -7,7 +7,15 @@ of the training seeds.
 
 import numpy as np
 
+from .errors import MinibotsError
+
 TRAIN, TEST, CURVE = 0, 1, 2
+
+
+def check_seed(seed: int) -> None:
+    """--seed: an integer >= 0."""
+    if seed < 0:
+        raise MinibotsError(f"--seed = {seed}: expected an integer >= 0")
 
 
 def final_test_seed(config) -> int:

@@ -127,6 +127,7 @@ def assemble_cell(out: Path, cell: Cell, docs: dict[int, dict]) -> dict:
     """Build a complete cell's run directory from its runs' compact results, then its
     row.json; returns the row."""
     from .evaluate import Evaluation, LoadedRun, master_test_seed
+    from .kernels.learning import COUNTER_COLUMNS, ROBOT_STEPS
     from .recording import write_recording
     from .rundir import load_summary, write_run
     from .table2 import table_row
@@ -136,10 +137,12 @@ def assemble_cell(out: Path, cell: Cell, docs: dict[int, dict]) -> dict:
     runs = sorted(docs)
     config = cell.config
     q = compact.read_tables(where / "runs", runs)
+    counters = np.zeros((len(runs), len(COUNTER_COLUMNS)), np.int64)
+    counters[:, ROBOT_STEPS] = [docs[r]["robot_steps"] for r in runs]
     result = TrainResult(
         config=config, runs=runs, q=q, rng=np.zeros((0, 4), np.uint64),
         curve_rng=np.zeros((0, 4), np.uint64),
-        counters=np.array([[docs[r]["robot_steps"], 0, 0] for r in runs], np.int64),
+        counters=counters,
         curve=[row for r in runs for row in docs[r]["curve"]],
         test=[compact.rates(docs[r]["test"]) for r in runs],
         episodes_done=config.train.episodes,

@@ -211,11 +211,16 @@ def _labels(rows: list[dict]) -> list[str]:
     return labels
 
 
+def check_metrics(metrics: str) -> None:
+    """--metrics: one of the METRICS readings."""
+    if metrics not in METRICS:
+        raise MinibotsError(f"--metrics = {metrics!r}: expected strict or paper")
+
+
 def table2(rows: list[dict], metrics: str = "strict") -> tuple[list[str], list[list[str]]]:
     """Header and body of the Table 2 view: one row per scenario, for each algorithm
     given (Double Q first, Single Q last) the chosen reading of success and path."""
-    if metrics not in METRICS:
-        raise MinibotsError(f"--metrics = {metrics!r}: expected strict or paper")
+    check_metrics(metrics)
     algorithms = [a for a in ALGORITHM_LABELS if any(r["algorithm"] == a for r in rows)]
     labels = _labels(rows)
     order: list[str] = []

@@ -67,3 +67,29 @@ def test_the_key_changes_with_a_folded_constant_module(monkeypatch):
     before = kernels._source_key()
     monkeypatch.setattr(Path, "read_bytes", edited)
     assert kernels._source_key() != before
+
+
+def test_the_folded_constant_modules_are_numba_free_ground_floor():
+    """The folded modules import no other minibots module, no numba and no file format
+    (yaml): editing a file-format module, a calibration's header, say, keeps the key."""
+    for name in kernels.FOLDED_CONSTANTS:
+        path = PACKAGE / name
+        tree = ast.parse(path.read_text())
+        imported = {alias.name.split(".")[0] for node in ast.walk(tree)
+                    if isinstance(node, ast.Import) for alias in node.names}
+        imported |= {(node.module or "").split(".")[0] for node in ast.walk(tree)
+                     if isinstance(node, ast.ImportFrom) and not node.level}
+        assert _imported(path) == set() and not imported & {"numba", "yaml", "minibots"}, name
+
+
+def test_the_key_ignores_the_move_calibration_file_format(monkeypatch):
+    """Editing motion/move_calibration.py (the YAML format of the cell moves' calibration)
+    leaves the key, and so the compiled kernels, as they are."""
+    real = Path.read_bytes
+
+    def edited(self):
+        data = real(self)
+        return data + b"\n# edit" if self.name == "move_calibration.py" else data
+    before = kernels._source_key()
+    monkeypatch.setattr(Path, "read_bytes", edited)
+    assert kernels._source_key() == before

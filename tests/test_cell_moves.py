@@ -15,6 +15,7 @@ from minibots.envs.game import Game
 from minibots.envs.motion_game import MotionGame
 from minibots.errors import ConfigError
 from minibots.motion import lockstep
+from minibots import move_situations as ms
 from minibots.motion import move_calibration as mc
 from minibots.physics import batch as batch_module
 from minibots.rules import COLLISION, COLLISION_IN_MOVE, STALLED, STEP_LIMIT, ZONE_IN_MOVE
@@ -274,9 +275,9 @@ def _calibration(config, duration, progress=1.0, side=0.0):
                       "arrive_mm": config.motion.arrive_mm,
                       "move_timeout_s": config.motion.move_timeout_s},
            "robot": to_dict(config.robot), "situations": {}}
-    for k, sit in enumerate(mc.SITUATIONS):
+    for k, sit in enumerate(ms.SITUATIONS):
         d = duration(k, sit) if callable(duration) else duration
-        doc["situations"][mc.name(sit)] = {"duration_s": [d], "depart_s": [d / 2],
+        doc["situations"][ms.name(sit)] = {"duration_s": [d], "depart_s": [d / 2],
                                            "path_cm": [1.0], "progress": [progress],
                                            "side": [side]}
     return doc
@@ -296,9 +297,9 @@ def test_surrogate_moves_take_their_situation_s_calibrated_time(monkeypatch):
     for action in (0, 1, 5):      # from heading 90 to 0: the first move, turn 2 (clockwise)
         game.step(np.array([action]))
         times.append(game.slots.step_s[0, 0])
-    assert times == [10.0 + mc.situation_index(True, 6, False),
-                     10.0 + mc.situation_index(False, 1, True),
-                     10.0 + mc.situation_index(False, 4, True)]
+    assert times == [10.0 + ms.situation_index(True, 6, False),
+                     10.0 + ms.situation_index(False, 1, True),
+                     10.0 + ms.situation_index(False, 4, True)]
     assert game.positions()[0].tolist() == [11.0, 10.0]    # +x, +x+y, -x-y
     assert game.slots.path_cm[0, 0, 0] == pytest.approx(3.0)
 
@@ -335,13 +336,13 @@ def test_calibration_moves_start_within_their_sector_and_after_a_realistic_previ
 
     samples = 64
     first, move, before, psi0 = setup(samples, np.random.default_rng(0))
-    assert first.size == len(mc.SITUATIONS) * samples
-    for k, (phase, turn, length) in enumerate(mc.SITUATIONS):
+    assert first.size == len(ms.SITUATIONS) * samples
+    for k, (phase, turn, length) in enumerate(ms.SITUATIONS):
         rows = slice(k * samples, (k + 1) * samples)
         assert (first[rows] == (phase == "first")).all()
         assert (move[rows] == int(length == "diagonal")).all()
-        assert (before[rows] == (move[rows] - turn) % mc.TURNS).all()
-        centre = 45.0 * ((move[rows] - turn) % mc.TURNS if phase == "first" else before[rows])
+        assert (before[rows] == (move[rows] - turn) % ms.TURNS).all()
+        centre = 45.0 * ((move[rows] - turn) % ms.TURNS if phase == "first" else before[rows])
         offset = (np.degrees(psi0[rows]) - centre + 180.0) % 360.0 - 180.0
         assert np.abs(offset).max() <= 22.5 and offset.std() > 5.0
 
@@ -351,12 +352,12 @@ def test_the_shipped_move_calibration_loads_and_fits_the_default_robot():
 
     mover = MoveSurrogateMover(cell_config(model="surrogate", robot={}), (1, 1, 1), 0)
     durations = mover.table[0]
-    straight = durations[mc.situation_index(False, 0, False)]
+    straight = durations[ms.situation_index(False, 0, False)]
     # Most moves after an aligned one first turn off the previous move's residual heading
     # error; the fastest ones translate at once, at the oracle's speed (6.67 s for 9.8 mm).
     assert straight.min() == pytest.approx((10.0 - 0.2) / V_MM_S, rel=0.03)
-    assert (durations[mc.situation_index(False, 2, False)].mean()
-            > durations[mc.situation_index(False, 1, False)].mean() > straight.mean())
+    assert (durations[ms.situation_index(False, 2, False)].mean()
+            > durations[ms.situation_index(False, 1, False)].mean() > straight.mean())
 
 
 def test_cli_calibrate_cell_moves_and_evaluate_under_them(tmp_path):
@@ -481,7 +482,7 @@ def test_the_move_surrogate_agrees_with_ode_on_duration_and_arrival(situation):
     from minibots.motion.move_surrogate import default_calibration
 
     before, action = AGREEMENT[situation]
-    situation_key = mc.name(("after", (action - before) % mc.TURNS, mc.LENGTHS[action % 2]))
+    situation_key = ms.name(("after", (action - before) % ms.TURNS, ms.LENGTHS[action % 2]))
     cal = mc.load(default_calibration())["situations"][situation_key]
     cal_arrived = np.array(cal["progress"]) >= 1.0
     _, cal_se = mean_se(np.array(cal["duration_s"])[cal_arrived])

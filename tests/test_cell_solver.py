@@ -13,7 +13,7 @@ import pytest
 from minibots.config import from_dict
 from minibots.motion.cell_solver import FAST_DT_S, FAST_PGS_TOLERANCE, cell_robot, fast_robot
 from minibots.motion.lockstep import OdeMover
-from minibots.physics import layout as L
+from minibots import layout as L
 from minibots.physics.batch import PATTERNS, RobotBatch
 from minibots.physics.params import Robot
 

@@ -12,7 +12,7 @@ import pytest
 
 from minibots.config import load_config
 from minibots.errors import ConfigError
-from minibots.physics import layout as L
+from minibots import layout as L
 from minibots.physics import oracles, reference
 from minibots.physics.batch import PATTERNS, RobotBatch
 from minibots.physics.params import Robot, pack

@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 from conftest import CONFIGS, run_cli
 from minibots.cli import app
 from minibots.config import Config, load_config
-from minibots.physics import layout as L
+from minibots import layout as L
 from minibots.physics.output import TRAJECTORY_COLUMNS
 from minibots.physics.simulate import build_spec, simulate
 

@@ -21,7 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import atomic_dir, atomic_file, check_not_working_dir, check_writable
+from ..atomic import (atomic_dir, atomic_file, check_file_out, check_not_working_dir,
+                      check_writable)
 from ..errors import MinibotsError
 from ..plots import DPI
 from .episode import check_motion, load_episode, outcome
@@ -56,9 +57,7 @@ def check_outputs(out: Path | None, frames_dir: Path | None, fps: float) -> None
         out = Path(out)
         if out.suffix.lower() not in OUT_FORMATS:
             raise MinibotsError(f"--out {out}: expected a file name ending in .gif or .mp4")
-        if out.is_dir():
-            raise MinibotsError(f"--out {out} is a directory; expected a file name")
-        check_writable(out)
+        check_file_out(out)
         if out.suffix.lower() == ".mp4":
             from matplotlib.animation import FFMpegWriter
 

@@ -132,11 +132,11 @@ def calibrate(
     from ..motion import calibrate as cal
     from ..motion import calibrate_moves
     from ..motion import move_calibration as mc
+    from ..seeding import check_seed
 
     try:
         cfg = load_config(config, set_ or [])
-        if seed < 0:
-            raise MinibotsError(f"--seed = {seed}: expected an integer >= 0")
+        check_seed(seed)
         cells = cfg.motion.action == "cell"
         _check_budget_options(cfg.motion.action, samples=samples, robots=robots,
                               decisions=decisions)

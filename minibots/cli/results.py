@@ -67,8 +67,7 @@ def evaluate(
     from ..recording import write_recording
 
     try:
-        if metrics not in table2.METRICS:
-            raise MinibotsError(f"--metrics = {metrics!r}: expected strict or paper")
+        table2.check_metrics(metrics)
         outputs = [(out, "--out"), (per_run, "--per-run"), (markdown, "--markdown")]
         outputs = [(p, o) for p, o in outputs if p is not None]
         names = [p.resolve() for p, _ in outputs]

@@ -16,10 +16,12 @@ from typing import Any
 import numpy as np
 
 from ..config import Config, from_dict, load_config
-from ..errors import ConfigError
+from ..errors import ConfigError, StartDrawError
 from ..kernels.game import make_board, start_game, state_index, step_game
 from ..kernels.grid import CAUSES, N_ACTIONS
 from ..world import build_rules, build_world_for
+
+EPISODE_OVER = "the episode is over: call reset() first"   # step() after the end (both engines)
 
 
 def resolve_config(config: Config | dict | str | Path | None, default_scenario: str) -> Config:
@@ -108,7 +110,7 @@ class Game:
             self.board.x[:] = points[:, 0]
             self.board.y[:] = points[:, 1]
         if not start_game(self.world, self.rules, self.rng, self.board, starts is None):
-            raise ConfigError("could not draw start positions satisfying scenario.starts")
+            raise StartDrawError
         self.steps = 0
         self.done[:] = False
         self.trails = [[(int(x), int(y))] for x, y in zip(self.board.x, self.board.y)]
@@ -116,7 +118,7 @@ class Game:
     def step(self, actions: np.ndarray) -> StepResult:
         """One joint step; robots already done ignore their action."""
         if self.done.all():
-            raise RuntimeError("the episode is over: call reset() first")
+            raise RuntimeError(EPISODE_OVER)
         actions = check_actions(actions, self.robots)
         moving = ~self.done
         any_fail = step_game(self.world, self.rules, self.rng, self.board, actions)

@@ -13,7 +13,7 @@ from ..errors import ConfigError
 from ..kernels.grid import N_ACTIONS
 from .engine import make_game
 from .game import resolve_config
-from .render import Viewer, render_game
+from .render import Viewer, check_render_mode, render_game
 
 
 class MiniBotGymEnv(gym.Env):
@@ -30,9 +30,7 @@ class MiniBotGymEnv(gym.Env):
 
     def __init__(self, config: Config | dict | str | Path | None = None,
                  render_mode: str | None = None):
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"render_mode = {render_mode!r}: expected None, 'human' or "
-                             f"'rgb_array'")
+        check_render_mode(render_mode, self.metadata["render_modes"])
         self.game = make_game(resolve_config(config, "single"))
         if self.game.robots != 1:
             raise ConfigError(f"scenario {self.game.config.scenario.name!r} has "

@@ -21,14 +21,15 @@ from typing import Any
 import numpy as np
 
 from ..config import Config
-from ..errors import ConfigError
+from ..errors import StartDrawError
 from ..kernels.grid import N_ACTIONS
+from ..kernels.learning import COUNTER_COLUMNS, START_FAILED
 from ..motion import lockstep
 from ..kernels.grid import encode_state
 from ..kernels.motion.slots import (MOTION_STAT_COLUMNS, begin_decisions, d2_index, make_slots,
                               nearest_point)
 from ..world import build_rules, build_world_for
-from .game import StepResult, check_actions, check_starts, step_result
+from .game import EPISODE_OVER, StepResult, check_actions, check_starts, step_result
 
 
 class MotionGame:
@@ -47,7 +48,7 @@ class MotionGame:
         self.slots.given_actions[:] = True
         self.q = np.zeros((1, self.robots, 1, 2, N_ACTIONS))   # unread: actions are given
         self.rng = np.ones((1, 4), np.uint64)
-        self.counters = np.zeros((1, 3), np.int64)
+        self.counters = np.zeros((1, len(COUNTER_COLUMNS)), np.int64)
         self.stats = np.zeros((1, len(MOTION_STAT_COLUMNS)))
         self.mover = None
         self.steps = 0
@@ -71,8 +72,8 @@ class MotionGame:
         self.counters[:] = 0
         begin_decisions(self.q, self.world, self.rules, self.geo, self.rng, s,
                         s.started[0] + 1, False, self.mover.moving, self.counters)
-        if self.counters[0, 2]:
-            raise ConfigError("could not draw start positions satisfying scenario.starts")
+        if self.counters[0, START_FAILED]:
+            raise StartDrawError
         self.mover.start(s.fresh, s.x, s.y, s.psi0)
         self.steps = 0
         self.done[:] = False
@@ -81,7 +82,7 @@ class MotionGame:
     def step(self, actions: np.ndarray) -> StepResult:
         """One decision; robots already done ignore their action."""
         if self.done.all():
-            raise RuntimeError("the episode is over: call reset() first")
+            raise RuntimeError(EPISODE_OVER)
         s, m = self.slots, self.mover
         moving = ~self.done
         s.action[0, 0] = check_actions(actions, self.robots)

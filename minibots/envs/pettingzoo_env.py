@@ -13,7 +13,7 @@ from ..config import Config
 from ..kernels.grid import N_ACTIONS
 from .engine import make_game
 from .game import resolve_config
-from .render import Viewer, render_game
+from .render import Viewer, check_render_mode, render_game
 
 
 class MiniBotsParallelEnv(ParallelEnv):
@@ -37,9 +37,7 @@ class MiniBotsParallelEnv(ParallelEnv):
 
     def __init__(self, config: Config | dict | str | Path | None = None,
                  render_mode: str | None = None, observe_positions: bool = False):
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"render_mode = {render_mode!r}: expected None, 'human' or "
-                             f"'rgb_array'")
+        check_render_mode(render_mode, self.metadata["render_modes"])
         self.game = make_game(resolve_config(config, "f"))
         self.render_mode = render_mode
         self.observe_positions = observe_positions

@@ -18,6 +18,13 @@ GRID = np.array([225, 225, 215], np.uint8)
 ZONE_RGB = np.array([150, 150, 150], np.uint8)
 
 
+def check_render_mode(render_mode: str | None, modes: list[str]) -> None:
+    """An environment's render_mode: None or one of its metadata's ``modes``."""
+    if render_mode not in (None, *modes):
+        raise ValueError(f"render_mode = {render_mode!r}: expected None, 'human' or "
+                         f"'rgb_array'")
+
+
 class Canvas:
     """An RGB image of a board of ``size`` lattice points with a margin on each side."""
 

@@ -26,7 +26,7 @@ _PACKAGE = _HERE.parent
 
 # Numba-free modules whose constants the kernels fold in (tests/test_cache_key.py checks
 # that the kernels import nothing else from outside this package).
-FOLDED_CONSTANTS = ("rules.py", "physics/layout.py", "motion/move_calibration.py")
+FOLDED_CONSTANTS = ("rules.py", "layout.py", "move_situations.py")
 
 
 def _source_key() -> str:

@@ -264,6 +264,12 @@ def _columns(scratch):
                    i[:, 8], i[:, 9], i[:, 10], i[:, 11], i[:, 12], i[:, 13], scratch.floats[0])
 
 
+# A training's counters, (runs, len(COUNTER_COLUMNS)) int64: robot-steps (robot-decisions
+# under a physical motion model), training successes, and 1 once a start draw failed.
+COUNTER_COLUMNS = ("robot_steps", "wins", "start_failed")
+ROBOT_STEPS, WINS, START_FAILED = range(len(COUNTER_COLUMNS))
+
+
 @njit(**INLINE_JIT)
 def _train_episodes(q, rng, world, rules, first_episode, last_episode, counters, robots):
     """train_run's loop for ``robots`` robots (q.shape[0]). Where it is a literal, LLVM
@@ -273,10 +279,10 @@ def _train_episodes(q, rng, world, rules, first_episode, last_episode, counters,
         flags, success, steps, _, _ = run_episode(
             q, world, rules, rng, buf, epsilon_at(rules, e), True)
         if flags < 0:
-            counters[2] = 1
+            counters[START_FAILED] = 1
             return
-        counters[0] += steps
-        counters[1] += success
+        counters[ROBOT_STEPS] += steps
+        counters[WINS] += success
 
 
 @njit(**SERIAL_JIT)

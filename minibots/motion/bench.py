@@ -28,7 +28,8 @@ def one_move(cfg: Config, n: int, seed: int = 0) -> tuple[float, float, float]:
     actions in turn) in one fused joint step: (simulated robot-s, wall s, PGS sweeps per
     step)."""
     from ..kernels.motion.slots import MOTION_STAT_COLUMNS, begin_decisions, make_slots
-    from ..physics import layout as L
+    from .. import layout as L
+    from ..kernels.learning import COUNTER_COLUMNS
     from ..world import build_rules, build_world_for
     from . import lockstep
 
@@ -41,7 +42,7 @@ def one_move(cfg: Config, n: int, seed: int = 0) -> tuple[float, float, float]:
     s.action[0, :, 0] = np.arange(n) % 8
     mover = lockstep.OdeMover(cfg, shape, seed)
     q = np.zeros((1, 1, world.n_states, 2, 8))
-    counters = np.zeros((1, 3), np.int64)
+    counters = np.zeros((1, len(COUNTER_COLUMNS)), np.int64)
     begin_decisions(q, world, rules, geo, np.array([[1, 2, 3, 4]], np.uint64), s, n, False,
                     mover.moving, counters)
     mover.start(s.fresh, s.x, s.y, s.psi0)

@@ -27,7 +27,7 @@ import yaml
 
 from ..config import Config, decision_seconds, to_dict
 from ..errors import MinibotsError
-from ..physics import layout as L
+from .. import layout as L
 from ..physics.batch import PATTERNS, RobotBatch
 
 FORMAT = "minibots-calibration"

@@ -18,8 +18,8 @@ import numpy as np
 from ..config import Config, Scenario, builtin_scenarios, to_dict
 from ..kernels.grid import ACTION_DX, ACTION_DY
 from .cell_solver import cell_robot
-from .move_calibration import (DEPART, FIELDS, FORMAT, SITUATIONS, TURNS, VERSION,
-                               check_budget, name)
+from ..move_situations import DEPART, FIELDS, SITUATIONS, TURNS, name
+from .move_calibration import FORMAT, VERSION, check_budget
 
 START = (5, 20)        # lattice point of the measured moves' start (empty part of the board)
 
@@ -59,6 +59,7 @@ def measure(config: Config, samples: int = 32, seed: int = 0,
             progress: Callable[[int, int], None] | None = None) -> dict[str, np.ndarray]:
     """Every situation's samples: FIELDS -> (situations, samples) arrays."""
     from ..kernels.grid import N_ACTIONS
+    from ..kernels.learning import COUNTER_COLUMNS
     from ..world import build_rules, build_world_for
     from . import lockstep
     from ..kernels.motion.slots import begin_decisions, make_slots
@@ -76,7 +77,7 @@ def measure(config: Config, samples: int = 32, seed: int = 0,
     mover = lockstep.OdeMover(cfg, shape, seed)
     q = np.zeros((1, 1, world.n_states, 2, N_ACTIONS))
     rng = np.ones((1, 4), np.uint64)
-    counters = np.zeros((1, 3), np.int64)
+    counters = np.zeros((1, len(COUNTER_COLUMNS)), np.int64)
     stats = np.zeros((1, len(lockstep.MOTION_STAT_COLUMNS)))
     draw = np.random.default_rng(seed)
 

@@ -28,9 +28,10 @@ import numba
 import numpy as np
 
 from ..config import Config, decision_seconds
-from ..errors import MinibotsError
+from ..errors import MinibotsError, StartDrawError
 from ..kernels.grid import Rules, World
-from ..physics import layout as L
+from ..kernels.learning import COUNTER_COLUMNS, START_FAILED
+from .. import layout as L
 from ..physics.batch import RobotBatch
 from ..rules import MOVE_CAUSES
 from .cell_solver import cell_robot
@@ -222,17 +223,16 @@ def play(q: np.ndarray, rng: np.ndarray, world: World, rules: Rules, geo: Geomet
         while not finished:
             ended, finished = mover.play(q, world, rules, geo, rng, slots, last_episode,
                                          learn, counters, stats, checks, per_call)
-            if counters[:, 2].any():
-                raise MinibotsError("could not draw start positions satisfying "
-                                    "scenario.starts")
+            if counters[:, START_FAILED].any():
+                raise StartDrawError
             if progress is not None:
                 progress(int(ended))
         return
     while True:
         live = begin_decisions(q, world, rules, geo, rng, slots, last_episode, learn,
                                mover.moving, counters)
-        if counters[:, 2].any():
-            raise MinibotsError("could not draw start positions satisfying scenario.starts")
+        if counters[:, START_FAILED].any():
+            raise StartDrawError
         if live == 0:
             return
         mover.start(slots.fresh, slots.x, slots.y, slots.psi0)
@@ -340,7 +340,7 @@ def evaluate_motion(q: np.ndarray, config: Config, model: str, episodes: int,
     slots = make_slots(*shape)
     mover = make_mover(config, model, shape, noise_seed)
     stats = np.zeros((runs, len(MOTION_STAT_COLUMNS)))
-    counters = np.zeros((runs, 3), np.int64)
+    counters = np.zeros((runs, len(COUNTER_COLUMNS)), np.int64)
     done = [0, 0]   # episodes ended, decisions played
     step = "joint step" if config.motion.action == "cell" else "decision"
 

@@ -1,10 +1,9 @@
 """The vibration-motor mini-robot's physics (physics.md sections 1-7); its numba kernels
-(the integration loop, the batched kernel) are ``minibots.kernels.physics``.
+(the integration loop, the batched kernel) are ``minibots.kernels.physics``, the row
+indices of their buffers ``minibots.layout``.
 
     params.py     typed robot parameters (the config's ``robot:`` section) and their packing
                   into the flat float64 vector the kernels read
-    layout.py     row indices of the struct-of-arrays state, command, diagnostic and record
-                  buffers, and of the packed parameters (numba-free: the kernels fold them in)
     batch.py      RobotBatch: preallocated buffers for N robots and ``advance(steps)``
     reference.py  the slow, obvious plain-Python twin of one step (tests, benchmark ratio)
     oracles.py    the reduced 1-DOF stick-slip models of section 2.9

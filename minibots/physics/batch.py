@@ -8,7 +8,7 @@ simulate``, later the ``ode`` motion model of training)::
     batch.set_heading(np.radians(45.0))              # or: steer to a world heading
     batch.advance(steps=200_000)                     # 2 s at dt = 1e-5, all cores
 
-Buffers are struct-of-arrays (``minibots.physics.layout``): ``batch.state[S_X]`` is every
+Buffers are struct-of-arrays (``minibots.layout``): ``batch.state[S_X]`` is every
 robot's X (m). ``advance`` only writes into them; commands and activity can be changed
 per robot between calls; ``reset(mask)`` puts robots back at rest.
 """
@@ -19,7 +19,7 @@ import numba
 import numpy as np
 
 from .. import seeding
-from . import layout as L
+from .. import layout as L
 from .params import Robot, pack
 
 # (s_D, s_E) of the motion primitives, section 4.2 (ENG15 Fig. 4): ref_i = s_i omega

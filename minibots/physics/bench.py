@@ -18,7 +18,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from ..errors import MinibotsError
-from . import layout as L
+from .. import layout as L
 from . import reference
 from .batch import RobotBatch
 from .params import Robot

@@ -26,7 +26,7 @@ import numpy as np
 from ..atomic import atomic_dir
 from ..config import dump_yaml
 from ..rundir import FORMATS, SIMULATION, check_destination, git_revision, versions
-from . import layout as L
+from .. import layout as L
 from .figure import figure3
 from .simulate import SimResult
 

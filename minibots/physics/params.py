@@ -15,7 +15,7 @@ import numpy as np
 
 from ..config_check import documented
 from ..errors import ConfigError
-from . import layout as L
+from .. import layout as L
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from ..kernels.rng import uniform
-from . import layout as L
+from .. import layout as L
 
 def robot_dict(state: np.ndarray, istate: np.ndarray, r: int) -> dict:
     """Robot r of a batch's buffers as a twin state dict."""

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..config import Config
 from ..errors import MinibotsError
-from . import layout as L
+from .. import layout as L
 from .batch import PATTERNS, RobotBatch, noise_states, record_count
 from .oracles import oracle
 from .params import Robot, ticks

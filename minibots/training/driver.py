@@ -18,6 +18,7 @@ from .. import seeding
 from ..config import Config
 from ..errors import MinibotsError
 from ..kernels.grid import epsilon_at
+from ..kernels.learning import WINS
 from .state import (Progress, TrainResult, add_curve_points, curve_episodes, run_indices,
                     start_state)
 
@@ -148,9 +149,9 @@ def train(config: Config, progress: Callable[[Progress], None] | None = None,
         while done < t.episodes:
             upto = min(backend.span(done), t.episodes,
                        next((s for s in stops if s > done), t.episodes))
-            wins_before = result.counters[:, 1].sum()
+            wins_before = result.counters[:, WINS].sum()
             backend.advance(result, done, upto, tick)
-            wins = result.counters[:, 1].sum() - wins_before
+            wins = result.counters[:, WINS].sum() - wins_before
             episodes, done = upto - done, upto
             if done in stops:
                 rows = backend.test(result, config.eval.curve_episodes, result.curve_rng,

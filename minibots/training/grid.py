@@ -9,9 +9,9 @@ from collections.abc import Callable
 import numpy as np
 
 from ..config import Config
-from ..errors import MinibotsError
+from ..errors import StartDrawError
 from ..kernels.grid import Rules, World
-from ..kernels.learning import STAT_COLUMNS, evaluate_runs, train_chunk_for
+from ..kernels.learning import START_FAILED, STAT_COLUMNS, evaluate_runs, train_chunk_for
 from ..world import build_rules, build_world_for
 from .state import TrainResult, stats_to_rows
 
@@ -41,7 +41,7 @@ def evaluate_tables(q: np.ndarray, world: World, rules: Rules, episodes: int,
         n = min(step, episodes - done)
         evaluate_runs(q, rng, world, rules, n, part)
         if part[:, STAT_COLUMNS.index("start_failed")].any():
-            raise MinibotsError("could not draw start positions satisfying scenario.starts")
+            raise StartDrawError
         stats += part
         if progress is not None:
             progress((done + n) * q.shape[0], episodes * q.shape[0])
@@ -74,8 +74,8 @@ class GridBackend:
         tic = time.perf_counter()
         self.train_chunk(result.q, result.rng, self.world, self.rules, done, upto,
                          result.counters)
-        if result.counters[:, 2].any():
-            raise MinibotsError("could not draw start positions satisfying scenario.starts")
+        if result.counters[:, START_FAILED].any():
+            raise StartDrawError
         elapsed = time.perf_counter() - tic
         self.chunk = int(min(self.chunk * 4, max(64, (upto - done) * self.chunk_seconds
                                                  / max(elapsed, 1e-6))))

@@ -23,6 +23,7 @@ from .. import seeding
 from ..config import Config
 from ..errors import MinibotsError
 from ..motion import lockstep
+from ..kernels.learning import WINS
 from ..kernels.motion.slots import MOTION_STAT_COLUMNS, make_slots
 from ..world import build_rules, build_world_for
 from .state import TrainResult
@@ -67,12 +68,13 @@ class MotionBackend:
         mover = lockstep.make_mover(self.config, self.model, shape,
                                     seeding.run_seed(self.config.train.seed, done,
                                                      MOVER_PURPOSE))
-        wins_before = counters[:, 1].sum()
+        wins_before = counters[:, WINS].sum()
         ended = [0]
 
         def note(n):
             ended[0] += n
-            tick(done + ended[0] // runs, (counters[:, 1].sum() - wins_before) / max(ended[0], 1))
+            tick(done + ended[0] // runs,
+                 (counters[:, WINS].sum() - wins_before) / max(ended[0], 1))
         lockstep.play(q, result.rng, self.world, self.rules, self.geo, mover, slots, upto,
                       True, counters, self.stats, self.checks, note)
 

@@ -16,7 +16,7 @@ from .. import seeding
 from ..config import Config
 from ..errors import MinibotsError
 from ..rules import CAUSES, N_ACTIONS
-from ..kernels.learning import STAT_COLUMNS
+from ..kernels.learning import COUNTER_COLUMNS, ROBOT_STEPS, STAT_COLUMNS
 from ..world import build_world_for
 
 
@@ -41,7 +41,7 @@ class TrainResult:
                                        # (a sweep cell assembled from compact results)
     rng: np.ndarray                    # (runs, 4) uint64: training streams, as advanced
     curve_rng: np.ndarray              # (runs, 4) uint64: learning-curve test streams
-    counters: np.ndarray               # (runs, 3) int64: robot-steps, wins, start failure
+    counters: np.ndarray               # (runs, 3) int64: learning.COUNTER_COLUMNS
     curve: list[dict] = field(default_factory=list)
     test: list[dict] = field(default_factory=list)
     episodes_done: int = 0
@@ -50,7 +50,7 @@ class TrainResult:
 
     @property
     def robot_steps(self) -> int:
-        return int(self.counters[:, 0].sum())
+        return int(self.counters[:, ROBOT_STEPS].sum())
 
 
 def stats_to_rows(stats: np.ndarray, runs: list[int] | None = None) -> list[dict]:
@@ -128,4 +128,4 @@ def start_state(config: Config, runs: list[int] | None = None) -> TrainResult:
     return TrainResult(config=config, runs=indices, q=q,
                        rng=seeding.states(t.seed, indices, seeding.TRAIN),
                        curve_rng=seeding.states(t.seed, indices, seeding.CURVE),
-                       counters=np.zeros((len(indices), 3), np.int64))
+                       counters=np.zeros((len(indices), len(COUNTER_COLUMNS)), np.int64))

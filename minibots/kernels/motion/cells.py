@@ -22,7 +22,7 @@ from numba import njit, prange
 from ..grid import COLLISION, IN_ZONE, OFF_BOARD, SQRT2, encode_state, joint_step
 from ..options import INLINE_JIT, JIT, PARALLEL_JIT
 from ..physics.dynamics import advance_robot
-from ...physics.layout import C_CHI
+from ...layout import C_CHI
 from ...rules import COLLISION_IN_MOVE, OFF_BOARD_IN_MOVE, STALLED, ZONE_IN_MOVE
 from .slots import close_step, in_zone, learn_step, mark_collisions, off_board, take_centres
 

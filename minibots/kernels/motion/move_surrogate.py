@@ -15,13 +15,13 @@ import math
 import numpy as np
 from numba import njit
 
-from ...motion import move_calibration as mc
+from ...move_situations import FIELDS, TURNS
 from ...rules import STALLED
 from ..grid import ACTION_DX, ACTION_DY, COLLISION, IN_ZONE, OFF_BOARD, ZONE, _counts
 from ..options import INLINE_JIT, JIT
 from ..rng import below
 
-_DURATION, _DEPART, _PATH, _PROGRESS, _SIDE = range(len(mc.FIELDS))
+_DURATION, _DEPART, _PATH, _PROGRESS, _SIDE = range(len(FIELDS))
 NO_EVENT = math.inf
 
 
@@ -241,8 +241,8 @@ def move_slot(world, rules, geo, s, moving, table, rng, last, psi, r, p, sx, sy,
 
 @njit(**INLINE_JIT)
 def mc_index(first, turn, diagonal):
-    """move_calibration.situation_index in numba."""
-    return ((0 if first else 1) * mc.TURNS + turn % mc.TURNS) * 2 + (1 if diagonal else 0)
+    """move_situations.situation_index in numba."""
+    return ((0 if first else 1) * TURNS + turn % TURNS) * 2 + (1 if diagonal else 0)
 
 
 @njit(**JIT)

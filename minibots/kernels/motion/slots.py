@@ -40,7 +40,7 @@ from numba import njit
 from ...rules import MOVE_CAUSES
 from ..grid import (ACTION_DX, ACTION_DY, COLLISION, IN_ZONE, OFF_BOARD, STEP_LIMIT, ZONE, _counts,
                     cell_outcome, draw_starts, encode_state, epsilon_at, step_reward)
-from ..learning import STAT_COLUMNS, choose_action, tally, update
+from ..learning import ROBOT_STEPS, START_FAILED, STAT_COLUMNS, WINS, choose_action, tally, update
 from ..options import INLINE_JIT, JIT, SERIAL_JIT
 from ..rng import uniform
 
@@ -243,7 +243,7 @@ def begin_run(q, world, rules, geo, rng, s, r, last_episode, learn, moving, coun
             s.fresh[r, p, i] = False
         if not s.live[r, p] and s.started[r] < last_episode:
             if not _start_slot(world, rules, geo, rng, s, r, p):
-                counters[2] = 1
+                counters[START_FAILED] = 1
     for p in range(slots):
         eps = epsilon_at(rules, s.episode[r, p]) if learn and s.live[r, p] else 0.0
         for i in range(n):
@@ -270,7 +270,7 @@ def begin_run(q, world, rules, geo, rng, s, r, last_episode, learn, moving, coun
 def begin_decisions(q, world, rules, geo, rng, s, last_episode, learn, moving, counters):
     """Start episodes in idle slots while a run's episodes below last_episode remain, then
     choose the actions of every moving robot; moving (runs, slots, robots) is set to the
-    robots that move in this decision. counters[r, 2] = 1 if no start could be drawn.
+    robots that move in this decision; counters[r, START_FAILED] = 1: no start was drawn.
     Returns the number of live slots."""
     live = 0
     for r in range(s.x.shape[0]):
@@ -408,10 +408,10 @@ def end_run(q, world, rules, geo, rng, s, r, learn, counters, stats):
 @njit(**INLINE_JIT)
 def learn_step(q, rules, rng, s, r, p, i, rew, terminal, last, s2, g, discount, learn,
                counters):
-    """A moving robot's scored step: counted (counters[0], its decisions), at the step
-    limit under train.truncation fail -L and terminal, then its reward, the Q update (if
-    learn), its new state and gradient sign."""
-    counters[0] += 1
+    """A moving robot's scored step: counted (counters[ROBOT_STEPS], its decisions), at the
+    step limit under train.truncation fail -L and terminal, then its reward, the Q update
+    (if learn), its new state and gradient sign."""
+    counters[ROBOT_STEPS] += 1
     s.decisions[r, p, i] += 1
     if last and not terminal and rules.truncation_fail:
         rew = -rules.L
@@ -466,7 +466,7 @@ def finish(s, r, p, success, counters, out):
         if flags & _MOVE_BITS[c]:
             out[_MOVE_CAUSE0 + c] += 1.0
     if success:
-        counters[1] += 1
+        counters[WINS] += 1
         out[_TIME_S] += time_s / n
         out[_DECISIONS] += s.t[r, p]
     s.live[r, p] = False

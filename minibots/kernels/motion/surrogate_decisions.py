@@ -16,6 +16,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..grid import _counts
+from ..learning import START_FAILED
 from ..options import INLINE_JIT, JIT, PARALLEL_JIT, SERIAL_JIT
 from .slots import begin_run, check_slot, end_run, nearest_point, settle_slot
 from .surrogate_kinematics import (CCW, CW, MOVED, REST, ROTATE, SPEED_BOUND, TRANSLATE,
@@ -230,7 +231,7 @@ def play_run(q, world, rules, geo, rng, s, r, last_episode, learn, counters, sta
     for _ in range(max_decisions):
         live = begin_run(q, world, rules, geo, rng, s, r, last_episode, learn, f.active3,
                          counters)
-        if counters[2] != 0 or live == 0:
+        if counters[START_FAILED] != 0 or live == 0:
             return ended, True
         for k in range(slots):
             for i in range(n):

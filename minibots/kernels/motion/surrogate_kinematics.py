@@ -17,7 +17,7 @@ from ..options import INLINE_JIT, JIT, PARALLEL_JIT, SERIAL_JIT
 from ..physics.angles import TWO_PI, cos_sinc, rotate
 from ..rng import normal, normal_words, store_words
 
-TRANSLATE, ROTATE = 0, 1   # heading-logic modes (as physics.layout)
+TRANSLATE, ROTATE = 0, 1   # heading-logic modes (as minibots.layout)
 REST, MOVED = 0, 1         # whether a robot has moved since its reset
 # A robot's rates of one decision (rates[robot]): translate 0-2, turn ccw 3-5, turn cw 6-8
 # (forward, lateral m/s, yaw rad/s; NaN where the decision cannot use them), and 9: a

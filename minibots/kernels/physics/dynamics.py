@@ -3,7 +3,7 @@ parallel batched kernel.
 
 ``advance`` moves N robots by ``steps`` integration steps each, one ``prange`` iteration per
 robot; ``advance_robot`` is the serial unit of work. State lives in the caller's
-struct-of-arrays buffers (rows named by ``minibots.physics.layout``, imported as ``L``): a
+struct-of-arrays buffers (rows named by ``minibots.layout``, imported as ``L``): a
 robot's state is read into locals once per call, integrated, and written back, so nothing
 is allocated inside the step loop. Each robot owns its noise stream, so results do not
 depend on the thread count.
@@ -27,7 +27,7 @@ import math
 
 from numba import njit, prange
 
-from ...physics import layout as L   # buffer indices, folded in as constants
+from ... import layout as L   # buffer indices, folded in as constants
 from ..options import JIT, PARALLEL_JIT
 from ..rng import uniform
 from .angles import PI, advance_angle, cos_sin, wrap_angle
