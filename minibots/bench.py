@@ -11,11 +11,12 @@ from pathlib import Path
 from collections.abc import Iterator
 
 from .config import Config, from_dict
+from .models import GRID, SURROGATE
 from .training import TrainResult, train
 
 
 def _config(scenario: str, algorithm: str, runs: int, episodes: int, every: int,
-            motion: str = "grid", action: str = "hold") -> Config:
+            motion: str = GRID, action: str = "hold") -> Config:
     """A bench training config; under the surrogate an action holds a heading for one
     decision by default (the first surrogate measurement predates cell moves, so its
     figures stay comparable), or with ``action`` cell is a cell move."""
@@ -102,17 +103,17 @@ def run_bench(scenario: str, algorithm: str, runs: int, episodes: int, every: in
            f"(grid training)")
     if surrogate_episodes:
         scaled_every = max(1, round(every * surrogate_episodes / episodes))
-        train(_config(scenario, algorithm, 1, 2, 1, "surrogate"))   # compile or load
+        train(_config(scenario, algorithm, 1, 2, 1, SURROGATE))   # compile or load
         motion = train(_config(scenario, algorithm, runs, surrogate_episodes, scaled_every,
-                               "surrogate"))
+                               SURROGATE))
         eps_m, steps_m = _rates(motion)
         yield (f"  surrogate : {eps_m:>10,.0f} episodes/s {steps_m / 1e6:7.1f} M robot-steps/s "
                f"({runs} runs x {surrogate_episodes:,} episodes, epsilon.every {scaled_every}, "
                f"{motion.robot_steps / (motion.episodes_done * runs):.0f} robot-decisions per "
                f"episode; {steps_m / steps:.2f}x the grid's robot-steps/s)")
-        train(_config(scenario, algorithm, 1, 2, 1, "surrogate", "cell"))
+        train(_config(scenario, algorithm, 1, 2, 1, SURROGATE, "cell"))
         cells = train(_config(scenario, algorithm, runs, surrogate_episodes, scaled_every,
-                              "surrogate", "cell"))
+                              SURROGATE, "cell"))
         eps_c, steps_c = _rates(cells)
         yield (f"  cell moves: {eps_c:>10,.0f} episodes/s {steps_c / 1e6:7.2f} M robot-moves/s "
                f"(the surrogate of cell moves, the same work; {steps_c / steps:.3f}x the "

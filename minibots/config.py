@@ -19,6 +19,7 @@ import yaml
 
 from .config_check import documented, from_mapping
 from .errors import ConfigError
+from .models import GRID, MODELS, family
 from .physics.params import Robot
 
 # Limits no sensible run reaches (docs/cli.md): far beyond the paper's budgets, and low
@@ -137,10 +138,10 @@ class Eval:
 class Motion:
     """What an action does (physics.md section 8): a lattice move, or one decision period."""
 
-    model: Literal["grid", "surrogate", "ode"] = documented(
+    model: Literal[MODELS] = documented(
         "grid: one lattice point in the heading; ode: the robot: dynamics are integrated; "
         "surrogate: the robot's motion drawn from motion.calibration (statistics of ode)",
-        default="grid")
+        default=GRID)
     action: Literal["cell", "hold"] = documented(
         "surrogate / ode: what an action does. cell: the robot drives to the neighbouring "
         "lattice point under closed-loop control, one action = one grid move (physics.md "
@@ -250,7 +251,7 @@ def check_motion(config: Config) -> None:
         if k < 1 or abs(k * m.check_s - value) > 1e-9 * value:
             raise ConfigError(f"motion.{key} = {value!r}: expected an integer multiple "
                               f"(>= 1) of motion.check_s = {m.check_s!r}")
-    if m.model != "grid" and config.env.move_order == "sequential":
+    if family(m.model).continuous and config.env.move_order == "sequential":
         raise ConfigError("env.move_order = 'sequential': cell moves (motion.action: cell) "
                           "move every robot at once; expected simultaneous, or "
                           "motion.action: hold")

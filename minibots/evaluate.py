@@ -26,6 +26,7 @@ import numpy as np
 from . import seeding
 from .config import MAX_TEST_EPISODES, Config, load_config
 from .errors import MinibotsError
+from .models import GRID, check_model
 from .recording import recording_file
 from .rundir import existing_run_dir, load_summary
 
@@ -56,7 +57,8 @@ class Evaluation:
     episodes: int
     rows: list[dict]             # per run, rates as fractions (train.stats_to_rows)
     recording: object = None     # trajectories.Recording, if recorded
-    motion: str = "grid"         # the motion model the tables were tested under
+    motion: str = GRID           # the motion model the tables were tested under
+    world: object = None         # the kernels.grid.World tested on (None: build it again)
 
 
 # ---------------------------------------------------------------- loading
@@ -164,14 +166,12 @@ def motion_config(config: Config, overrides: list[str] | None) -> Config:
 
 
 def evaluate_run(run: LoadedRun, episodes: int, seed: int | None = None,
-                 record: int = 0, motion: str = "grid", progress=None) -> Evaluation:
-    """Greedy test of every run of a loaded run directory on ``episodes`` episodes; with
-    ``record`` > 0 the same episodes are replayed and the first ``record`` per run kept.
-    ``motion`` surrogate / ode tests under that motion model (run.config's robot: and
-    motion: sections; no recording), ``progress(done, total[, note])`` after every decision."""
-    from .kernels.learning import STAT_COLUMNS
-    from .training.grid import evaluate_tables
-    from .world import build_rules, build_world_for
+                 record: int = 0, motion: str = GRID, progress=None) -> Evaluation:
+    """Greedy test of every run of a loaded run directory on ``episodes`` episodes under
+    motion model ``motion`` (run.config's robot: and motion: sections), through its
+    back-end's test; with ``record`` > 0 the first ``record`` episodes per run are
+    recorded too. ``progress(done, total[, note])`` as the test goes."""
+    from .training.driver import backend_for
 
     check_episodes(episodes)
     check_record(record)
@@ -179,53 +179,30 @@ def evaluate_run(run: LoadedRun, episodes: int, seed: int | None = None,
     master = master_test_seed(config, seed)
     if run.q is None:
         return _stored_test(run, episodes, master, motion)
-    world, rules = build_world_for(config), build_rules(config)
-    runs = run.q.shape[0]
+    backend = backend_for(config, model=motion)
     rng = seeding.states(master, run.run_indices, seeding.TEST)
-    if motion != "grid":
-        from .motion.lockstep import Recorder, evaluate_motion
-
-        recorder = Recorder(runs, run.q.shape[1], min(record, episodes)) if record else None
-        rows = evaluate_motion(run.q, config, motion, episodes, rng.copy(), master, progress,
-                               recorder)
-        rows = [{**row, "run": index} for row, index in zip(rows, run.run_indices)]
-        return Evaluation(run=run, seed=master, episodes=episodes, rows=rows, motion=motion,
-                          recording=None if recorder is None else recorder.arrays())
-    rows = evaluate_tables(run.q, world, rules, episodes, rng.copy(), run.run_indices,
-                           progress)
-    recording = None
-    if record:
-        from .trajectories import record_runs
-
-        replay = None if progress is None else (
-            lambda done, total: progress(done, total, "replaying the episodes to record"))
-        recording = record_runs(run.q, rng.copy(), world, rules, episodes, record, replay)
-        n = recording.stats[:, STAT_COLUMNS.index("episodes")]
-        got = [recording.stats[:, STAT_COLUMNS.index(k)] / n for k in ("success", "no_failure")]
-        expected = [[r[f"{k}_rate"] for r in rows] for k in ("success", "no_failure")]
-        if not np.array_equal(np.array(expected), np.array(got)):
-            raise MinibotsError("internal error: the recorded test episodes differ from the "
-                                "evaluated ones (minibots.trajectories is out of step with "
-                                "the kernels); pass --record 0 to skip recording")
-    return Evaluation(run=run, seed=master, episodes=episodes, rows=rows,
-                      recording=recording)
+    rows, recording = backend.test(run.q, episodes, rng, master, run.run_indices, progress,
+                                   record)
+    return Evaluation(run=run, seed=master, episodes=episodes, rows=rows, motion=motion,
+                      recording=recording, world=backend.world)
 
 
 def _stored_test(run: LoadedRun, episodes: int, master: int, motion: str) -> Evaluation:
     """The final test a directory without tables (compact results) recorded, when it is
     the test asked for; else why it cannot be run, and how to get the tables back."""
     stored = run.summary["test_episodes"], master_test_seed(run.config)
-    if motion != "grid" or (episodes, master) != stored:
+    trained = run.config.motion.model
+    if motion != trained or (episodes, master) != stored:
         raise MinibotsError(
             f"{run.path} holds compact results without Q tables: it can report only its "
-            f"own final test (--episodes {stored[0]}, --seed {stored[1]}, grid motion); "
+            f"own final test (--episodes {stored[0]}, --seed {stored[1]}, {trained} motion); "
             f"train a run's tables again with minibots train --config "
             f"{run.path / 'config.yaml'} --runs R --out DIR")
     from .compact import rates
 
     rows = [rates({k: v for k, v in row.items() if k != "train_seed"})
             for row in run.summary["runs"]]
-    return Evaluation(run=run, seed=master, episodes=episodes, rows=rows)
+    return Evaluation(run=run, seed=master, episodes=episodes, rows=rows, motion=motion)
 
 
 # ---------------------------------------------------------------- requests
@@ -244,15 +221,12 @@ def check_record(record: int) -> None:
 
 
 def check_request(run_dirs: list[Path], episodes: int = 1000, seed: int | None = None,
-                  record: int = 0, motion: str = "grid", overrides: list[str] | None = None,
+                  record: int = 0, motion: str = GRID, overrides: list[str] | None = None,
                   overwrite: bool = True) -> None:
     """Refuse bad options and run directories before any test: every directory complete
     and readable, the overrides allowed, and with ``record`` its recording writable and,
     unless ``overwrite``, not there yet."""
-    from .motion.lockstep import PHYSICAL_MODELS
-
-    if motion not in ("grid",) + PHYSICAL_MODELS:
-        raise MinibotsError(f"--motion = {motion!r}: expected grid, surrogate or ode")
+    check_model(motion)
     if not run_dirs:
         raise MinibotsError("no run directory given: pass --run DIR (repeatable)")
     seen = set()
@@ -281,7 +255,7 @@ def check_request(run_dirs: list[Path], episodes: int = 1000, seed: int | None =
 
 
 def run_tests(run_dirs: list[Path], episodes: int = 1000, seed: int | None = None,
-              record: int = 0, motion: str = "grid", overrides: list[str] | None = None,
+              record: int = 0, motion: str = GRID, overrides: list[str] | None = None,
               progress=None) -> list[Evaluation]:
     """Load and test each run directory (checked by check_request) in turn; the results
     keep no tables. progress(done, total) counts the test episodes of all directories."""
@@ -299,7 +273,7 @@ def run_tests(run_dirs: list[Path], episodes: int = 1000, seed: int | None = Non
 
 
 def evaluate(run_dirs: list[Path], episodes: int = 1000, seed: int | None = None,
-             record: int = 0, motion: str = "grid", overrides: list[str] | None = None,
+             record: int = 0, motion: str = GRID, overrides: list[str] | None = None,
              progress=None) -> list[Evaluation]:
     """Check every run directory first (so a bad one fails before any test), then test
     them: ``motion`` and ``overrides`` (of robot.* / motion.* keys) as in evaluate_run /

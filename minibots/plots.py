@@ -21,6 +21,7 @@ import numpy as np
 
 from .atomic import atomic_file, check_file_out
 from .errors import MinibotsError
+from .models import GRID, family
 from .recording import RECORDING_FILE, is_success, load_recording, recording_file
 from .rundir import existing_run_dir, load_summary
 from .table2 import ALGORITHM_LABELS, check_metrics
@@ -175,7 +176,7 @@ def draw_board(ax, rec: dict, region: bool = False) -> None:
 
 
 def plot_trajectories(run_dir: Path, out: Path, episodes: int = 4, run: int = 0,
-                      motion: str = "grid", instants: int = 4) -> Path:
+                      motion: str = GRID, instants: int = 4) -> Path:
     """The board with zone, goals and start areas, and the robots' paths in the first
     ``episodes`` recorded test episodes of run ``run``; under a physical motion model
     (recorded by ``evaluate --motion``) also the robots as 5 cm discs at ``instants``
@@ -192,7 +193,8 @@ def plot_trajectories(run_dir: Path, out: Path, episodes: int = 4, run: int = 0,
                             f"evaluate with a larger --record)")
     fig = _new_figure(TRAJECTORIES_SIZE)
     ax = fig.subplots()
-    draw_board(ax, rec, region=motion != "grid")
+    fam = family(motion)
+    draw_board(ax, rec, region=fam.continuous)
     robots = rec["xs"].shape[-1]
     step_limit = dict(zip(rec["causes"].tolist(), rec["cause_bits"].tolist()))["step_limit"]
     wins = 0
@@ -206,7 +208,7 @@ def plot_trajectories(run_dir: Path, out: Path, episodes: int = 4, run: int = 0,
                     label=f"robot {i + 1}" if e == 0 else None)
             ax.plot(xs[0], ys[0], marker="o", ms=5, color=robot_colour(i), mec="k",
                     mew=0.5, zorder=4)
-            if motion != "grid":
+            if fam.continuous:
                 from matplotlib.patches import Circle
 
                 radius = float(rec["body_diameter_cm"]) / 2
@@ -221,11 +223,10 @@ def plot_trajectories(run_dir: Path, out: Path, episodes: int = 4, run: int = 0,
                 ax.plot(xs[-1], ys[-1], marker="s", ms=6, color=robot_colour(i), mec="k",
                         zorder=6)
     ax.legend(loc="upper right", fontsize="small", framealpha=0.9)
-    on = "" if motion == "grid" else f" on {motion}"
     ax.set_title(f"{ALGORITHM_LABELS.get(str(rec['algorithm']), rec['algorithm'])}, "
-                 f"scenario {rec['scenario']}{on}, run {run}: {episodes} greedy test episodes, "
-                 f"{wins} successful\n(o start, * goal, X failure, square: step limit; shaded: "
-                 f"start areas, grey: zone)", fontsize="medium")
+                 f"scenario {rec['scenario']}{fam.title_suffix}, run {run}: {episodes} greedy "
+                 f"test episodes, {wins} successful\n(o start, * goal, X failure, square: step "
+                 f"limit; shaded: start areas, grey: zone)", fontsize="medium")
     return save(fig, out)
 
 

@@ -17,19 +17,20 @@ import numpy as np
 from .atomic import write_file
 from .config import decision_seconds
 from .errors import MinibotsError
+from .models import GRID, family
 from .rundir import existing_run_dir
 
 if TYPE_CHECKING:   # a type here; evaluate imports this module
     from .evaluate import Evaluation
 
-RECORDING_FILE = "test_episodes.npz"
+RECORDING_FILE = family(GRID).recording_file
 RECORDING_VERSION = 1
 
 
-def recording_file(motion: str = "grid") -> str:
+def recording_file(motion: str = GRID) -> str:
     """Name of the recorded test episodes in a run directory: test_episodes.npz on grid,
     test_episodes_<motion>.npz under a physical motion model."""
-    return RECORDING_FILE if motion == "grid" else f"test_episodes_{motion}.npz"
+    return family(motion).recording_file
 
 
 def recording_arrays(ev: Evaluation) -> dict[str, np.ndarray]:
@@ -39,15 +40,7 @@ def recording_arrays(ev: Evaluation) -> dict[str, np.ndarray]:
     from .world import build_world_for
 
     rec, c = ev.recording, ev.run.config
-    if ev.motion != "grid":  # lockstep.Recorder arrays: centres (cm) once per decision
-        import types
-
-        runs, recorded, robots = rec["robot_flags"].shape
-        successes = ((rec["flags"] == 0) & (rec["arrival"] >= 0).all(axis=2)).sum(axis=1)
-        rec = types.SimpleNamespace(**rec, neighbour_sum=np.zeros((runs, robots, 10)),
-                                    neighbour_count=np.zeros((runs, robots, 10), np.int64),
-                                    stats=np.stack([np.zeros(runs), successes], axis=1))
-    world = build_world_for(c)
+    world = build_world_for(c) if ev.world is None else ev.world
     robots, size = world.cell.shape[0], world.size
     starts = np.zeros((robots, size, size), bool)
     for i in range(robots):
@@ -67,9 +60,10 @@ def recording_arrays(ev: Evaluation) -> dict[str, np.ndarray]:
         "causes": np.array([name for name, _ in CAUSE_BITS]),
         "cause_bits": np.array([bit for _, bit in CAUSE_BITS], np.int64),
         "neighbour_sum": rec.neighbour_sum, "neighbour_count": rec.neighbour_count,
-        "successes": rec.stats[:, 1].astype(np.int64),
+        "successes": rec.successes,
         "motion": np.str_(ev.motion),
-        **({} if ev.motion == "grid" else {"decision_s": np.float64(decision_seconds(c))}),
+        **({"decision_s": np.float64(decision_seconds(c))} if family(ev.motion).continuous
+           else {}),
     }
 
 
@@ -82,13 +76,13 @@ def write_recording(ev: Evaluation) -> Path:
     return path
 
 
-def load_recording(path: Path, motion: str = "grid") -> dict:
+def load_recording(path: Path, motion: str = GRID) -> dict:
     """The arrays of DIR/test_episodes.npz (or test_episodes_<motion>.npz), checked."""
     file = existing_run_dir(path) / recording_file(motion)
     if not file.is_file():
-        how = "" if motion == "grid" else f" --motion {motion} --record 4"
         raise MinibotsError(f"{file} is missing: run `minibots evaluate --run {path} --out "
-                            f"FILE.csv{how}` first (it records test episodes there)")
+                            f"FILE.csv{family(motion).record_hint}` first (it records test "
+                            f"episodes there)")
     try:
         with np.load(file, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files}

@@ -36,6 +36,7 @@ from . import compact, dirlock
 from .atomic import check_writable, remove_partials, write_file
 from .config import dump_yaml, from_dict, to_dict
 from .errors import MinibotsError
+from .models import family
 from .sweep import SWEEP_FILE, Cell, Sweep, is_sweep_dir, sweep_header
 
 INTERRUPTED = "interrupted"
@@ -70,7 +71,8 @@ def run_task(cell_id: str, config_data: dict, runs: list[int] | None,
         result = train(from_dict(config_data), runs=runs)
         if result.interrupted:  # Ctrl-C reached the worker too: nothing to keep
             return RunsResult(cell_id, runs, error=INTERRUPTED)
-        recording = compact.record_test(result) if result.config.motion.model == "grid" else None
+        recording = (compact.record_test(result)
+                     if family(result.config.motion.model).independent_runs else None)
     except MinibotsError as exc:
         return RunsResult(cell_id, runs, error=str(exc))
     return RunsResult(cell_id, result.runs, compact.documents(result), recording, result.q)
@@ -152,7 +154,7 @@ def assemble_cell(out: Path, cell: Cell, docs: dict[int, dict]) -> dict:
     loaded = LoadedRun(path=run_path, config=config, q=None, summary=load_summary(run_path))
     ev = Evaluation(run=loaded, seed=master_test_seed(config), episodes=config.eval.episodes,
                     rows=result.test)
-    if config.motion.model == "grid":
+    if family(config.motion.model).independent_runs:
         ev.recording = compact.read_recording(where / "runs", runs)
         write_recording(ev)
     ev.run.path = Path("cells") / cell.id / "run"
@@ -289,10 +291,10 @@ def _tasks(out: Path, sweep: Sweep, report: SweepReport) -> tuple[list[Task], in
         if len(finished) == runs:
             assemble_cell(out, cell, finished)
             report.done.append(cell.id)
-        elif cell.config.motion.model != "grid":
-            tasks.append((cell, to_dict(cell.config), None))
-        else:
+        elif family(cell.config.motion.model).independent_runs:
             tasks += [(cell, to_dict(cell.config), [r]) for r in range(runs) if r not in finished]
+        else:
+            tasks.append((cell, to_dict(cell.config), None))
     return tasks, done
 
 

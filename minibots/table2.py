@@ -22,6 +22,7 @@ import numpy as np
 from . import seeding
 from .config import Config
 from .errors import MinibotsError
+from .models import family
 from .report import plus_minus
 from .rules import MOVE_CAUSES
 from .rules import REPORTED_CAUSES as CAUSES
@@ -128,7 +129,7 @@ def motion_aggregate(rows: list[dict]) -> dict:
 
 def _motion_aggregate(ev: Evaluation) -> dict:
     """motion, its action and motion_aggregate (physical models)."""
-    if ev.motion == "grid":
+    if not family(ev.motion).motion_measures:
         return {}
     return {"motion": ev.motion, "motion_action": ev.run.config.motion.action,
             **motion_aggregate(ev.rows)}

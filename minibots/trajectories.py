@@ -25,6 +25,16 @@ from .kernels.learning import STAT_COLUMNS
 from .kernels.recorder import record_episodes
 
 NEIGHBOUR_BINS = 10
+# Robot-steps (at most) of one call of evaluate_runs or of its replay: about a second of
+# work, after which Python sees Ctrl-C and shows progress.
+TEST_CALL_STEPS = 200_000_000
+
+
+def test_call_episodes(q: np.ndarray, rules: Rules) -> int:
+    """Test episodes per run of one kernel call of a greedy test (training.grid) or its
+    replay: a function of the shapes only, so that the results do not depend on the
+    machine (a test of up to 12,500 episodes of 20 runs of four robots is one call)."""
+    return max(1, TEST_CALL_STEPS // (q.shape[0] * q.shape[1] * int(rules.max_steps)))
 
 
 @dataclass
@@ -45,7 +55,11 @@ class Recording:
                   bin, over every successful test episode
     neighbour_count int64 (runs, robots, NEIGHBOUR_BINS): points summed
     stats         float64 (runs, len(STAT_COLUMNS)): evaluate_runs' statistics of the
-                  same episodes
+                  same episodes (a physical motion model's recording: the episodes and
+                  successes of its recorded episodes only, no neighbour distances)
+
+    A physical motion model's recording (``lockstep.Recorder``) has the same arrays: xs, ys
+    float64 centres (cm) once per decision, NaN after an episode's end.
     """
 
     xs: np.ndarray
@@ -59,6 +73,11 @@ class Recording:
     neighbour_count: np.ndarray
     stats: np.ndarray
 
+    @property
+    def successes(self) -> np.ndarray:
+        """Successful episodes of every run among those the stats count (int64)."""
+        return self.stats[:, STAT_COLUMNS.index("success")].astype(np.int64)
+
 
 def record_runs(q: np.ndarray, rng: np.ndarray, world: World, rules: Rules, episodes: int,
                 record: int, progress=None) -> Recording:
@@ -70,8 +89,6 @@ def record_runs(q: np.ndarray, rng: np.ndarray, world: World, rules: Rules, epis
     (the first holds every recorded episode), so Ctrl-C is seen between them, with
     ``progress(episodes done, episodes)`` of all runs after each.
     """
-    from .training.grid import test_call_episodes
-
     runs, robots = q.shape[0], q.shape[1]
     record = min(record, episodes)
     steps_max = rules.max_steps

@@ -231,16 +231,16 @@ def test_ode_cell_moves_visit_the_grid_episode_lattice_points():
     grid = record_runs(q, rng.copy(), world, rules, 1, 1)
     rec = lockstep.Recorder(runs, robots, 1)
     lockstep.evaluate_motion(q, cfg, "ode", 1, rng.copy(), 0, recorder=rec)
-    ode = rec.arrays()
+    ode = rec.recording()
     compared = 0
     for r in range(runs):
-        steps, flags = int(ode["steps"][r, 0]), int(ode["flags"][r, 0])
+        steps, flags = int(ode.steps[r, 0]), int(ode.flags[r, 0])
         motion_only = flags & (COLLISION_IN_MOVE | ZONE_IN_MOVE | STALLED)
         if not motion_only:
             assert steps == grid.steps[r, 0] and flags == grid.flags[r, 0]
         whole = steps if (flags & ~STEP_LIMIT) == 0 else steps - 1   # steps that ended
-        points = np.floor(np.stack([ode["xs"][r, 0, :whole + 1],
-                                    ode["ys"][r, 0, :whole + 1]]) + 0.5)
+        points = np.floor(np.stack([ode.xs[r, 0, :whole + 1],
+                                    ode.ys[r, 0, :whole + 1]]) + 0.5)
         expected = np.stack([grid.xs[r, 0, :whole + 1], grid.ys[r, 0, :whole + 1]])
         assert (points == expected).all()
         compared += whole
@@ -262,7 +262,7 @@ def test_the_fused_ode_step_equals_the_check_by_check_loop(monkeypatch):
         rec = lockstep.Recorder(2, q.shape[1], 3)
         rows = lockstep.evaluate_motion(q, cfg, "ode", 3, seeding.states(4, 2, seeding.TEST),
                                         7, recorder=rec)
-        out.append((rows, rec.arrays()))
+        out.append((rows, vars(rec.recording())))
     assert out[0][0] == out[1][0]
     for key, value in out[0][1].items():
         np.testing.assert_array_equal(value, out[1][1][key], err_msg=key)

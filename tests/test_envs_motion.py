@@ -129,7 +129,7 @@ def test_env_episode_is_the_lockstep_kernels_episode(seed, starts, actions):
                   lockstep.make_mover(cfg, "surrogate", shape, mover_seed), slots, 1, False,
                   np.zeros((1, 3), np.int64), np.zeros((1, len(MOTION_STAT_COLUMNS))),
                   lockstep.checks_per_decision(cfg), recorder=recorder)
-    rec = recorder.arrays()
+    rec = vars(recorder.recording())
     steps = int(rec["steps"][0, 0])
     assert len(trace_r) == steps > 5
     np.testing.assert_array_equal(np.array(trace_x), rec["xs"][0, 0, :steps + 1])

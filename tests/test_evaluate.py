@@ -281,7 +281,7 @@ def test_recorded_episodes_are_the_evaluated_ones(overrides):
 def test_a_long_replay_takes_several_calls_and_records_the_same(monkeypatch):
     """Replays longer than one kernel call (TEST_CALL_STEPS lowered to about 40 episodes)
     record the same episodes, neighbour bins and counts as one call, with progress."""
-    from minibots.training import grid as grid_backend
+    from minibots import trajectories
 
     cfg = from_dict({"scenario": "f", "train": {"episodes": 1500, "runs": 2, "seed": 3,
                                                 "epsilon": {"every": 3}},
@@ -290,7 +290,7 @@ def test_a_long_replay_takes_several_calls_and_records_the_same(monkeypatch):
     world, rules = build_world_for(cfg), build_rules(cfg)
     rng = seeding.states(1, 2, seeding.TEST)
     whole = record_runs(result.q, rng.copy(), world, rules, 300, 7)
-    monkeypatch.setattr(grid_backend, "TEST_CALL_STEPS", 2 * 4 * rules.max_steps * 40)
+    monkeypatch.setattr(trajectories, "TEST_CALL_STEPS", 2 * 4 * rules.max_steps * 40)
     seen = []
     parts = record_runs(result.q, rng.copy(), world, rules, 300, 7,
                         lambda done, total: seen.append((done, total)))

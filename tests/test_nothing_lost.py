@@ -352,6 +352,7 @@ def test_evaluate_refuses_episodes_beyond_the_limit(tmp_path):
 def test_a_long_grid_test_takes_short_calls_with_progress(monkeypatch):
     from minibots import seeding
     from minibots.kernels.learning import STAT_COLUMNS, evaluate_runs
+    from minibots import trajectories
     from minibots.training import grid
     from minibots.training.state import stats_to_rows
     from minibots.world import build_rules, build_world_for
@@ -360,7 +361,7 @@ def test_a_long_grid_test_takes_short_calls_with_progress(monkeypatch):
     cfg = config(3)
     q = kernel_tables([diagonal_first, off_board, oscillate])
     world, rules = build_world_for(cfg), build_rules(cfg)
-    assert grid.test_call_episodes(np.empty((20, 4, 1, 1, 1)), rules) == 12_500
+    assert trajectories.test_call_episodes(np.empty((20, 4, 1, 1, 1)), rules) == 12_500
     rng = seeding.states(1, 3, seeding.TEST)
     # A test of one call gives what one kernel call gives, bit for bit.
     stats = np.zeros((3, len(STAT_COLUMNS)))
@@ -368,7 +369,7 @@ def test_a_long_grid_test_takes_short_calls_with_progress(monkeypatch):
     expected = stats_to_rows(stats)
     assert json.dumps(grid.evaluate_tables(q, world, rules, 1000, rng.copy())) == \
         json.dumps(expected)
-    monkeypatch.setattr(grid, "TEST_CALL_STEPS", 3 * 4 * 200 * 300)   # 300 episodes a call
+    monkeypatch.setattr(trajectories, "TEST_CALL_STEPS", 3 * 4 * 200 * 300)   # 300 a call
     seen = []
     rows = grid.evaluate_tables(q, world, rules, 1000, rng.copy(),
                                 progress=lambda done, total: seen.append((done, total)))
@@ -456,10 +457,11 @@ def test_an_empty_config_says_what_it_will_train(tmp_path, empty_config, monkeyp
     from minibots import doctor
     from minibots.cli.training_writer import TrainingWriter
     from minibots.config import load_config
-    from minibots.training import start_state
+    from minibots.training import backend_for, start_state
 
     writer = TrainingWriter(tmp_path / "run")
     writer.state = start_state(load_config(empty_config))
+    writer.backend = backend_for(writer.state.config)
     monkeypatch.setattr(doctor, "cache_state", lambda: ("/cache", [], 0))
     assert writer.plan() == [
         f"train: scenario f, double Q, 20 runs x 25,000,000 episodes, then 1,000 test "

@@ -25,7 +25,8 @@ from ..atomic import (atomic_dir, atomic_file, check_file_out, check_not_working
                       check_writable)
 from ..errors import MinibotsError
 from ..plots import DPI
-from .episode import check_motion, load_episode, outcome
+from ..models import GRID, check_model
+from .episode import load_episode, outcome
 from .scene import Scene, frames_for
 
 FPS = 5.0
@@ -113,13 +114,13 @@ def _writer(out: Path, fps: float):
 
 
 def animate(run_dir: Path, out: Path | None = None, episode: str | int = 0, run: int = 0,
-            motion: str = "grid", frames_dir: Path | None = None,
+            motion: str = GRID, frames_dir: Path | None = None,
             fps: float = FPS) -> Animation:
     """Animate recorded test episode ``episode`` (an index, first-success or
     first-failure) of run ``run`` of DIR's recording under ``motion`` (grid, surrogate,
     ode) into ``out`` (.gif, .mp4) and / or one PNG per frame into ``frames_dir``; the
     last frame is held END_HOLD_S seconds in ``out``."""
-    check_motion(motion)
+    check_model(motion)
     check_outputs(out, frames_dir, fps)
     ep, note = load_episode(run_dir, run, episode, motion)
     frames = frames_for(ep)

@@ -17,11 +17,11 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MinibotsError
+from ..models import GRID, Family, check_model, family
 from ..recording import is_success, load_recording, recording_file
 from ..rules import distance_class
 from ..table2 import CAUSE_LABELS
 
-MOTIONS = ("grid", "surrogate", "ode")
 EPISODE_CHOICES = ("first-success", "first-failure")
 
 
@@ -55,15 +55,21 @@ class Episode:
         return self.xs.shape[1]
 
     @property
+    def family(self) -> Family:
+        return family(self.motion)
+
+    @property
     def unit(self) -> str:
         """What one frame advances: step (grid) or decision."""
-        return "step" if self.motion == "grid" else "decision"
+        return self.family.step_unit
 
     def span(self, t: int) -> str:
         """'step t', or 'decision t (time s)'."""
-        if self.motion == "grid":
-            return f"step {t}"
-        return f"decision {t} ({t * self.decision_s:.1f} s)"
+        return f"{self.unit} {t}{self.took(t)}"
+
+    def took(self, t: int) -> str:
+        """The time t steps take, ' (time s)', where a step is a decision; else ''."""
+        return f" ({t * self.decision_s:.1f} s)" if self.family.continuous else ""
 
     @property
     def success(self) -> bool:
@@ -130,11 +136,6 @@ def _causes(rec: dict, flags: int) -> list[str]:
             if flags & int(bit)]
 
 
-def check_motion(motion: str) -> None:
-    if motion not in MOTIONS:
-        raise MinibotsError(f"--motion {motion!r}: expected grid, surrogate or ode")
-
-
 def select_episode(rec: dict, run: int, which: str | int) -> tuple[int, int, str]:
     """The run and recorded episode an --episode value names, and a note when it is not
     what was asked. ``which`` is an index into run ``run``'s recorded episodes, or
@@ -173,27 +174,27 @@ def select_episode(rec: dict, run: int, which: str | int) -> tuple[int, int, str
 
 
 def load_episode(run_dir: Path, run: int = 0, episode: str | int = 0,
-                 motion: str = "grid") -> tuple[Episode, str]:
+                 motion: str = GRID) -> tuple[Episode, str]:
     """Recorded episode ``episode`` (see select_episode) of run ``run`` of DIR's
     recording under ``motion``, with the states of every step; and select_episode's
     note."""
-    check_motion(motion)
+    check_model(motion)
     rec = load_recording(run_dir, motion)
     rec["file"] = str(Path(run_dir) / recording_file(motion))
-    physical = motion != "grid"
-    if physical and "decision_s" not in rec:
+    continuous = family(motion).continuous
+    if continuous and "decision_s" not in rec:
         raise MinibotsError(f"{rec['file']} holds no decision period or rewards (an older "
                             f"recording): rerun `minibots evaluate --run {run_dir} --out "
                             f"FILE.csv --motion {motion} --record 4`")
     run, e, note = select_episode(rec, run, episode)
     T = int(rec["steps"][run, e])
-    dtype = np.float64 if physical else np.int64
+    dtype = np.float64 if continuous else np.int64
     xs = rec["xs"][run, e, :T + 1].astype(dtype)
     ys = rec["ys"][run, e, :T + 1].astype(dtype)
     arrival = rec["arrival"][run, e].astype(np.int64)
     d2, g = episode_states(xs, ys, arrival, _parked_obstacles(run_dir))
     ep = Episode(
-        rec=rec, motion=motion, decision_s=float(rec["decision_s"]) if physical else 0.0,
+        rec=rec, motion=motion, decision_s=float(rec["decision_s"]) if continuous else 0.0,
         run=run, episode=e, steps=T, xs=xs, ys=ys,
         rewards=rec["rewards"][run, e, :T].astype(np.float64), arrival=arrival,
         robot_causes=[_causes(rec, int(f)) for f in rec["robot_flags"][run, e]],
@@ -207,7 +208,7 @@ def outcome(ep: Episode, short: bool = False) -> str:
     (short: the causes alone)."""
     count = f"{ep.steps} {ep.unit}s"
     if ep.success:
-        took = count if ep.motion == "grid" else f"{count} ({ep.steps * ep.decision_s:.1f} s)"
+        took = count + ep.took(ep.steps)
         return (f"success in {took}" if short else
                 f"success: every robot parked on its goal in {took}")
     if short:

@@ -22,8 +22,6 @@ from ..table2 import ALGORITHM_LABELS, CAUSE_LABELS
 from .episode import Episode, outcome
 
 ANIMATION_SIZE = (8.0, 5.0)        # inches at plots.DPI: 800 x 500 pixels
-TRAIL_STEPS = 8                    # a trail fades out over this many steps
-TRAIL_DECISIONS = 60               # ... or decisions (about 3 mm each) of surrogate / ode
 DISTANCE_WORDS = {NEAR: "near", MEDIUM: "medium", FAR: "far"}
 GRADIENT_WORDS = {-1: "closer", 0: "same", 1: "farther"}
 FAILURE_COLOUR = "#c0392b"
@@ -44,10 +42,10 @@ class Frames:
 def frames_for(ep: Episode) -> Frames:
     """The frames of an episode: one per recorded step (decision), the start first."""
     steps = np.arange(ep.steps + 1)
-    if ep.motion == "grid":
-        labels = [f"step {t} / {ep.steps}" for t in steps]
-    else:
+    if ep.family.continuous:
         labels = [f"decision {t} / {ep.steps}, {t * ep.decision_s:.1f} s" for t in steps]
+    else:
+        labels = [f"step {t} / {ep.steps}" for t in steps]
     return Frames(ep.xs.astype(float), ep.ys.astype(float), steps, labels)
 
 
@@ -63,13 +61,13 @@ class Scene:
         from matplotlib.patches import Circle, Rectangle
 
         self.ep, self.frames = ep, frames
-        self.trail = TRAIL_STEPS if ep.motion == "grid" else TRAIL_DECISIONS
+        self.trail = ep.family.trail
         rec, n = ep.rec, ep.robots
         self.fig = fig = Figure(figsize=ANIMATION_SIZE, dpi=DPI)
         width, height = ANIMATION_SIZE
         side = 0.82 * height                       # the square board axes, inches
         ax = fig.add_axes((0.55 / width, 0.105, side / width, side / height))
-        draw_board(ax, rec, region=ep.motion != "grid")
+        draw_board(ax, rec, region=ep.family.continuous)
         board = int(rec["board_cm"])
         radius = float(rec["body_diameter_cm"]) / 2
         margin = radius + 1                        # room for a robot just off the board
@@ -106,10 +104,9 @@ class Scene:
         panel.set_axis_off()
         size = 9
         label = ALGORITHM_LABELS.get(str(ep.rec["algorithm"]), str(ep.rec["algorithm"]))
-        on = "" if ep.motion == "grid" else f" on {ep.motion}"
-        panel.text(0, 1, f"{label}, scenario {ep.rec['scenario']}{on}\nrun {ep.run}, greedy "
-                   f"test episode {ep.episode}", fontsize=size + 1, fontweight="bold",
-                   va="top", transform=panel.transAxes, linespacing=1.3)
+        panel.text(0, 1, f"{label}, scenario {ep.rec['scenario']}{ep.family.title_suffix}\n"
+                   f"run {ep.run}, greedy test episode {ep.episode}", fontsize=size + 1,
+                   fontweight="bold", va="top", transform=panel.transAxes, linespacing=1.3)
         panel.text(0, 0.885, "state and last reward", fontsize=size, fontweight="bold",
                    va="top", transform=panel.transAxes, color="0.25")
         legend = (f"nearest robot: near ≤ {NEAR_CM} cm < medium ≤ {MEDIUM_CM} cm < far\n"
@@ -158,10 +155,10 @@ class Scene:
             g = int(ep.gradient[t, i])
             lines = [near, f"gradient {g:+d} ({GRADIENT_WORDS[g]})" if g else
                      f"gradient  0 ({GRADIENT_WORDS[g]})"]
-        elif ep.motion == "grid":
-            lines = [f"at ({ep.xs[t, i]}, {ep.ys[t, i]})"]
-        else:
+        elif ep.family.continuous:
             lines = [f"at ({ep.xs[t, i]:.1f}, {ep.ys[t, i]:.1f}) cm"]
+        else:
+            lines = [f"at ({ep.xs[t, i]}, {ep.ys[t, i]})"]
         moved = t > 0 and not (ep.arrival[i] >= 0 and ep.arrival[i] < t)
         lines.append(f"reward {ep.rewards[t - 1, i]:+.2f}" if moved else "reward  -")
         return head, "\n".join(lines)

@@ -7,7 +7,8 @@ from typing import Optional
 
 import typer
 
-from .main import app, command, fail
+from ..models import GRID, check_model
+from .main import app, command
 
 plot_app = typer.Typer(
     help="The paper's figures from run directories and CSVs (PNG, or PDF/SVG by the "
@@ -47,7 +48,7 @@ def plot_trajectories(
     out: Path = typer.Option(..., "--out", "-o", help=OUT_IMAGE_HELP),
     episodes: int = typer.Option(4, help="Recorded test episodes to draw."),
     run_index: int = typer.Option(0, "--run-index", help="Which run's episodes to draw."),
-    motion: str = typer.Option("grid", help="Which recording: grid (test_episodes.npz), or "
+    motion: str = typer.Option(GRID, help="Which recording: grid (test_episodes.npz), or "
                                "surrogate / ode (test_episodes_<motion>.npz of `minibots "
                                "evaluate --motion M --record N`; the robots are also drawn "
                                "as 5 cm discs at a few instants)."),
@@ -55,8 +56,7 @@ def plot_trajectories(
     """Robot paths of greedy test episodes on the board (Figs 6, 10)."""
     from ..plots import plot_trajectories as draw
 
-    if motion not in ("grid", "surrogate", "ode"):
-        fail(f"--motion = {motion!r}: expected grid, surrogate or ode")
+    check_model(motion)
     _plot(draw, run_dir, out, episodes, run_index, motion)
 
 
@@ -100,7 +100,7 @@ def plot_animate(
                                 "or first-success / first-failure (the first such of "
                                 "--run, else of the next runs, else episode 0)."),
     run: int = typer.Option(0, "--run", "--run-index", help="Which run's episodes."),
-    motion: str = typer.Option("grid", help="Which recording: grid (test_episodes.npz, "
+    motion: str = typer.Option(GRID, help="Which recording: grid (test_episodes.npz, "
                                "one lattice move per frame), or surrogate / ode "
                                "(test_episodes_<motion>.npz of `minibots evaluate --motion "
                                "M --record N`: one frame per decision, the robots at their "

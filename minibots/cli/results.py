@@ -9,10 +9,10 @@ from typing import Optional
 import typer
 
 from ..errors import MinibotsError, OutputError
+from ..models import GRID, family
 from .main import app, command, failure_text, set_threads
 from .progress import Bar
 
-GRID_PROGRESS_EPISODES = 100_000   # a grid test this long (per run) shows its progress
 
 
 @command(app)
@@ -24,7 +24,7 @@ def evaluate(
                              "paths in cm (path_steps in moves), mean and std over runs."),
     episodes: Optional[int] = typer.Option(None, help="Greedy test episodes per run "
                                            "(default 1000 on grid, 100 on surrogate / ode)."),
-    motion: str = typer.Option("grid", help="Motion model of the test: grid, surrogate or "
+    motion: str = typer.Option(GRID, help="Motion model of the test: grid, surrogate or "
                                "ode (a policy trained on grid tested on the real dynamics; "
                                "ode costs about 0.06 s of CPU per robot and decision at "
                                "dt = 1e-5)."),
@@ -76,22 +76,20 @@ def evaluate(
         for path, option in outputs:
             check_output(path, option, overwrite)
         set_threads(threads)
-        physical = motion != "grid"
-        if episodes is None:
-            episodes = 100 if physical else 1000
-        if record is None:
-            record = 0 if physical else 10
+        fam = family(motion)
+        episodes = fam.test_episodes if episodes is None else episodes
+        record = fam.record if record is None else record
         ev.check_request(run, episodes, seed, record, motion, set_ or [], overwrite)
-        shown = physical or episodes >= GRID_PROGRESS_EPISODES
+        shown = episodes >= fam.progress_episodes
         with Bar("testing", quiet or not shown, "episodes") as bar:
             results = ev.run_tests(run, episodes, seed, record, motion, set_ or [],
                                    progress=bar)
         rows = [table2.table_row(r) for r in results]
         text = table2.report(rows, metrics)
-        if physical:
+        if fam.motion_measures:
             text += "".join(table2.motion_line(r) for r in rows)
-        write_file(out, table2.csv_text(rows, table2.MOTION_TABLE_COLUMNS if physical
-                                        else table2.TABLE_COLUMNS))
+        write_file(out, table2.csv_text(rows, table2.MOTION_TABLE_COLUMNS
+                                        if fam.motion_measures else table2.TABLE_COLUMNS))
         if per_run is not None:
             write_file(per_run, table2.csv_text(
                 [p for r in results for p in table2.per_run_rows(r)], table2.PER_RUN_COLUMNS))

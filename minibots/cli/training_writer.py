@@ -17,6 +17,7 @@ class TrainingWriter:
         self.out = Path(out)
         self.lock = None
         self.state = None
+        self.backend = None                  # training.driver.Backend of the config
         self.created = False                 # this process made the directory
         self.checkpointed: int | None = None  # the episodes of the checkpoint on disk
 
@@ -27,7 +28,7 @@ class TrainingWriter:
         from ..training import check_backend, start_state
 
         state = start_state(load_config(config, overrides), runs)
-        check_backend(state.config)
+        self.backend = check_backend(state.config)
         self.lock = rundir.start_run(self.out, state, overwrite)
         self.state, self.created = state, True
 
@@ -37,7 +38,7 @@ class TrainingWriter:
 
         self.lock = rundir.lock_run(self.out)
         state = rundir.load_checkpoint(self.out)
-        check_backend(state.config)
+        self.backend = check_backend(state.config)
         rundir.check_space(self.out, state.q.nbytes)
         self.state, self.checkpointed = state, state.episodes_done
 
@@ -52,7 +53,7 @@ class TrainingWriter:
         lines = [f"train: scenario {c.scenario.name}, {c.algorithm} Q, {runs} run"
                  f"{'s' if runs > 1 else ''} x {c.train.episodes:,} episodes{done}, then "
                  f"{c.eval.episodes:,} test episodes per run, into {self.out}"]
-        if c.motion.model == "grid" and len(cache_state()[1]) < len(ENTRY_POINTS):
+        if self.backend.precompiled and len(cache_state()[1]) < len(ENTRY_POINTS):
             lines.append("train: compiling the kernels first (once after installing, about "
                          "40 s)")
         return lines

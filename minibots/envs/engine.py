@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 from ..config import Config
+from ..models import family
 from .game import Game
 from .motion_game import MotionGame
 
 
 def make_game(config: Config) -> Game | MotionGame:
     """The engine of config.motion.model: Game (grid) or MotionGame (surrogate, ode)."""
-    return Game(config) if config.motion.model == "grid" else MotionGame(config)
+    return MotionGame(config) if family(config.motion.model).continuous else Game(config)

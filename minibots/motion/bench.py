@@ -9,6 +9,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from ..config import Config, from_dict
+from ..models import ODE
 
 # (label, motion.cell_solver, robot.solver overrides): the spec's setting, the default, and
 # the step the ode evaluations set before the fast setting (dt 2.5e-5 s, tolerance 1e-7).
@@ -20,7 +21,7 @@ SETTINGS = (("spec (dt 1e-5 s, tol 1e-7)", "spec", {}),
 def move_config(cell_solver: str, solver: dict) -> Config:
     """The single scenario under ode cell moves with a cell solver and robot.solver keys."""
     return from_dict({"scenario": "single", "robot": {"solver": solver},
-                      "motion": {"model": "ode", "action": "cell", "cell_solver": cell_solver}})
+                      "motion": {"model": ODE, "action": "cell", "cell_solver": cell_solver}})
 
 
 def one_move(cfg: Config, n: int, seed: int = 0) -> tuple[float, float, float]:

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..config import Config, Scenario, builtin_scenarios, to_dict
 from ..kernels.grid import ACTION_DX, ACTION_DY
+from ..models import ODE
 from .cell_solver import cell_robot
 from ..move_situations import DEPART, FIELDS, SITUATIONS, TURNS, name
 from .move_calibration import FORMAT, VERSION, check_budget
@@ -28,7 +29,7 @@ def _move_config(config: Config) -> Config:
     """The config's robot and motion: section, ode cell moves, on the built-in single
     scenario's board (the measured moves stay far from its zone and goal)."""
     scenario = Scenario(**builtin_scenarios()["single"])
-    motion = replace(config.motion, model="ode", action="cell", initial_heading=0.0)
+    motion = replace(config.motion, model=ODE, action="cell", initial_heading=0.0)
     return replace(config, scenario=scenario, motion=motion,
                    env=replace(config.env, move_order="simultaneous"))
 

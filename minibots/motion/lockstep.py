@@ -31,6 +31,7 @@ from ..config import Config, decision_seconds
 from ..errors import MinibotsError, StartDrawError
 from ..kernels.grid import Rules, World
 from ..kernels.learning import COUNTER_COLUMNS, START_FAILED
+from ..models import ODE, PHYSICAL_MODELS, SURROGATE
 from .. import layout as L
 from ..physics.batch import RobotBatch
 from ..rules import MOVE_CAUSES
@@ -39,7 +40,6 @@ from ..kernels.motion.cells import aim, check_moves, end_moves, ode_moves
 from ..kernels.motion.slots import (MOTION_STAT_COLUMNS, Geometry, Slots, begin_decisions,
                       check_decisions, end_decisions, make_slots)
 
-PHYSICAL_MODELS = ("surrogate", "ode")
 POSE_ROWS = (L.S_X, L.S_Y, L.S_PSI, L.S_COS_PSI, L.S_SIN_PSI)   # kept by OdeMover.halt
 EVAL_SLOTS = 256       # test episodes of a run played at once (enough robots for all cores)
 # A fused mover.play call plays about this many robot-decisions (at least 50 decisions):
@@ -147,13 +147,13 @@ class OdeMover:
 
 def make_mover(config: Config, model: str, shape: tuple[int, int, int], seed: int):
     """The mover of motion model ``model`` for (runs, slots, robots) robots."""
-    if model == "ode":
+    if model == ODE:
         return OdeMover(config, shape, seed)
-    if model == "surrogate" and config.motion.action == "cell":
+    if model == SURROGATE and config.motion.action == "cell":
         from .move_surrogate import MoveSurrogateMover
 
         return MoveSurrogateMover(config, shape, seed)
-    if model == "surrogate":
+    if model == SURROGATE:
         from .surrogate import SurrogateMover
 
         return SurrogateMover(config, shape, seed)
@@ -281,10 +281,14 @@ class Recorder:
                 self.flags[r, e] = slots.flags[r, p]
                 self.robot_flags[r, e] = slots.fail[r, p]
 
-    def arrays(self) -> dict[str, np.ndarray]:
-        """xs, ys (runs, episodes, longest + 1, robots; NaN-padded), rewards (runs,
-        episodes, longest, robots; of each decision, 0 when parked), steps, flags,
-        robot_flags, arrival (the decision a robot reached its goal in, -1 if not)."""
+    def recording(self):
+        """The trajectories.Recording of the watched episodes: xs, ys (runs, episodes,
+        longest + 1, robots; NaN-padded), rewards (runs, episodes, longest, robots; of each
+        decision, 0 when parked), steps, flags, robot_flags, arrival (the decision a robot
+        reached its goal in, -1 if not), and in stats their count and successes."""
+        from ..kernels.learning import STAT_COLUMNS
+        from ..trajectories import NEIGHBOUR_BINS, Recording
+
         runs, episodes, robots = self.robot_flags.shape
         longest = max((len(v) for v in self.paths.values()), default=1)
         xs = np.full((runs, episodes, longest, robots), np.nan)
@@ -297,8 +301,15 @@ class Recorder:
             steps[r, e] = len(a) - 1
             if steps[r, e]:
                 rewards[r, e, :steps[r, e]] = np.stack(self.rewards[(r, e)])
-        return {"xs": xs, "ys": ys, "rewards": rewards, "steps": steps, "flags": self.flags,
-                "robot_flags": self.robot_flags, "arrival": self.arrival}
+        stats = np.zeros((runs, len(STAT_COLUMNS)))
+        stats[:, STAT_COLUMNS.index("episodes")] = episodes
+        stats[:, STAT_COLUMNS.index("success")] = (
+            (self.flags == 0) & (self.arrival >= 0).all(axis=2)).sum(axis=1)
+        return Recording(xs=xs, ys=ys, rewards=rewards, steps=steps, flags=self.flags,
+                         robot_flags=self.robot_flags, arrival=self.arrival,
+                         neighbour_sum=np.zeros((runs, robots, NEIGHBOUR_BINS)),
+                         neighbour_count=np.zeros((runs, robots, NEIGHBOUR_BINS), np.int64),
+                         stats=stats)
 
 
 def stats_rows(stats: np.ndarray) -> list[dict]:
@@ -322,18 +333,20 @@ def stats_rows(stats: np.ndarray) -> list[dict]:
 def evaluate_motion(q: np.ndarray, config: Config, model: str, episodes: int,
                     rng: np.ndarray, noise_seed: int,
                     progress: Callable[[int, int], None] | None = None,
-                    recorder: Recorder | None = None) -> list[dict]:
+                    recorder: Recorder | None = None, world: World | None = None,
+                    rules: Rules | None = None) -> list[dict]:
     """Greedy test of every run's tables on ``episodes`` episodes under a physical motion
     model; ``rng`` (runs, 4) are the runs' test streams (advanced), ``noise_seed`` seeds
     the robots' speed-noise streams. Up to EVAL_SLOTS episodes of every run are played at
     once (results depend on that constant, not on threads). progress(done, total, note)
     after every decision (the note counts them: an episode ends only after many); a
     ``recorder`` keeps the paths of its first episodes (the surrogate then runs unfused,
-    with the same results)."""
+    with the same results). ``world`` and ``rules`` (motion_rules) are the config's, built
+    here unless given."""
     from ..world import build_rules, build_world_for
 
-    world = build_world_for(config)
-    rules = motion_rules(build_rules(config), config)
+    world = build_world_for(config) if world is None else world
+    rules = motion_rules(build_rules(config), config) if rules is None else rules
     runs, robots = q.shape[0], q.shape[1]
     slots_per_run = max(1, min(episodes, EVAL_SLOTS))
     shape = (runs, slots_per_run, robots)

@@ -8,7 +8,6 @@ import contextlib
 import signal
 import threading
 import time
-from pathlib import Path
 from typing import Protocol
 from collections.abc import Callable, Iterator
 
@@ -16,35 +15,43 @@ import numpy as np
 
 from .. import seeding
 from ..config import Config
-from ..errors import MinibotsError
 from ..kernels.grid import epsilon_at
 from ..kernels.learning import WINS
+from ..models import GRID, check_model
 from .state import (Progress, TrainResult, add_curve_points, curve_episodes, run_indices,
                     start_state)
 
 
 class Backend(Protocol):
-    """What the loop needs of a motion model's training and testing."""
+    """What the loop, and the greedy tests after it, need of a motion model's training and
+    testing."""
 
+    world: object   # kernels.grid.World
     rules: object   # kernels.grid.Rules: the schedule of epsilon among them
+    precompiled: bool   # its kernels are doctor.ENTRY_POINTS (doctor --warm compiles them)
 
+    def check(self) -> None: ...
     def ready(self, result: TrainResult) -> None: ...
     def span(self, done: int) -> int: ...
     def advance(self, result: TrainResult, done: int, upto: int,
                 tick: Callable[[int, float], None]) -> None: ...
-    def test(self, result: TrainResult, episodes: int, rng: np.ndarray,
-             seed: int) -> list[dict]: ...
+    def test(self, q: np.ndarray, episodes: int, rng: np.ndarray, seed: int,
+             runs: list[int], progress: Callable[..., None] | None = None,
+             record: int = 0) -> tuple[list[dict], object]: ...
 
 
-def backend_for(config: Config, chunk_seconds: float = 0.5) -> Backend:
-    """The back-end of config.motion.model: the one place that chooses."""
-    if config.motion.model == "grid":
+def backend_for(config: Config, chunk_seconds: float = 0.5, model: str | None = None) -> Backend:
+    """The back-end of motion model ``model`` (default config.motion.model; another one
+    tests a policy trained under the config's): the one place that chooses."""
+    model = config.motion.model if model is None else model
+    check_model(model)
+    if model == GRID:
         from .grid import GridBackend
 
         return GridBackend(config, chunk_seconds)
     from .motion import MotionBackend
 
-    return MotionBackend(config)
+    return MotionBackend(config, model)
 
 
 class StopDuringTest(Exception):
@@ -82,18 +89,13 @@ class StopRequests:
             self.abort = False
 
 
-def check_backend(config: Config) -> None:
-    """Refuse, before anything is written, what would stop a training at its first call:
-    under a physical motion model, a missing or mismatched calibration of the surrogate."""
+def check_backend(config: Config) -> Backend:
+    """The back-end of config, having refused, before anything is written, what would stop
+    a training at its first call (under a physical motion model, a missing or mismatched
+    calibration of the surrogate)."""
     backend = backend_for(config)
-    if config.motion.model == "grid":
-        return
-    from ..motion import lockstep
-
-    path = config.motion.calibration
-    if path is not None and not Path(path).is_file():
-        raise MinibotsError(f"motion.calibration = {path}: no such file")
-    lockstep.make_mover(config, config.motion.model, (1, 1, backend.world.cell.shape[0]), 0)
+    backend.check()
+    return backend
 
 
 @contextlib.contextmanager
@@ -154,8 +156,9 @@ def train(config: Config, progress: Callable[[Progress], None] | None = None,
             wins = result.counters[:, WINS].sum() - wins_before
             episodes, done = upto - done, upto
             if done in stops:
-                rows = backend.test(result, config.eval.curve_episodes, result.curve_rng,
-                                    seeding.run_seed(t.seed, done, seeding.CURVE))
+                rows, _ = backend.test(result.q, config.eval.curve_episodes, result.curve_rng,
+                                       seeding.run_seed(t.seed, done, seeding.CURVE),
+                                       result.runs)
                 add_curve_points(result, rows, done, epsilon_at(backend.rules, done - 1))
             result.episodes_done = done
             result.train_seconds = time.perf_counter() - start
@@ -173,9 +176,9 @@ def train(config: Config, progress: Callable[[Progress], None] | None = None,
         test_seed = seeding.final_test_seed(config)
         try:
             with stop_requested.abortable():
-                result.test = backend.test(result, config.eval.episodes,
-                                           seeding.states(test_seed, result.runs, seeding.TEST),
-                                           test_seed)
+                result.test, _ = backend.test(
+                    result.q, config.eval.episodes,
+                    seeding.states(test_seed, result.runs, seeding.TEST), test_seed, result.runs)
         except StopDuringTest:
             result.interrupted = True
     return result

@@ -9,23 +9,12 @@ from collections.abc import Callable
 import numpy as np
 
 from ..config import Config
-from ..errors import StartDrawError
+from ..errors import MinibotsError, StartDrawError
 from ..kernels.grid import Rules, World
 from ..kernels.learning import START_FAILED, STAT_COLUMNS, evaluate_runs, train_chunk_for
+from ..trajectories import Recording, record_runs, test_call_episodes
 from ..world import build_rules, build_world_for
 from .state import TrainResult, stats_to_rows
-
-
-# Robot-steps (at most) of one call of evaluate_runs: about a second of work, after which
-# Python sees Ctrl-C and shows progress.
-TEST_CALL_STEPS = 200_000_000
-
-
-def test_call_episodes(q: np.ndarray, rules: Rules) -> int:
-    """Test episodes per run of one kernel call: a function of the shapes only, so that the
-    results do not depend on the machine (a test of up to 12,500 episodes of 20 runs of
-    four robots is one call)."""
-    return max(1, TEST_CALL_STEPS // (q.shape[0] * q.shape[1] * int(rules.max_steps)))
 
 
 def evaluate_tables(q: np.ndarray, world: World, rules: Rules, episodes: int,
@@ -50,6 +39,8 @@ def evaluate_tables(q: np.ndarray, world: World, rules: Rules, episodes: int,
 
 class GridBackend:
     """Training and testing on the lattice (motion.model grid)."""
+
+    precompiled = True   # its kernels are doctor.ENTRY_POINTS: the cache says if they compile
 
     def __init__(self, config: Config, chunk_seconds: float = 0.5):
         self.world, self.rules = build_world_for(config), build_rules(config)
@@ -80,7 +71,28 @@ class GridBackend:
         self.chunk = int(min(self.chunk * 4, max(64, (upto - done) * self.chunk_seconds
                                                  / max(elapsed, 1e-6))))
 
-    def test(self, result: TrainResult, episodes: int, rng: np.ndarray, seed: int) -> list[dict]:
+    def check(self) -> None:
+        """Nothing stops a grid training at its first call that the config has not refused."""
+
+    def test(self, q: np.ndarray, episodes: int, rng: np.ndarray, seed: int,
+             runs: list[int], progress: Callable[..., None] | None = None,
+             record: int = 0) -> tuple[list[dict], Recording | None]:
         """Greedy test rows of every run on ``episodes`` episodes from ``rng`` (advanced), in
-        calls short enough for a stop request to be honoured soon."""
-        return evaluate_tables(result.q, self.world, self.rules, episodes, rng, result.runs)
+        calls short enough for a stop request to be honoured soon; with ``record`` > 0 the
+        same episodes replayed (trajectories.record_runs) and the first ``record`` per run
+        kept, checked to be the ones the rows count."""
+        start = rng.copy()
+        rows = evaluate_tables(q, self.world, self.rules, episodes, rng, runs, progress)
+        if not record:
+            return rows, None
+        replay = None if progress is None else (
+            lambda done, total: progress(done, total, "replaying the episodes to record"))
+        recording = record_runs(q, start, self.world, self.rules, episodes, record, replay)
+        n = recording.stats[:, STAT_COLUMNS.index("episodes")]
+        got = [recording.stats[:, STAT_COLUMNS.index(k)] / n for k in ("success", "no_failure")]
+        expected = [[r[f"{k}_rate"] for r in rows] for k in ("success", "no_failure")]
+        if not np.array_equal(np.array(expected), np.array(got)):
+            raise MinibotsError("internal error: the recorded test episodes differ from the "
+                                "evaluated ones (minibots.trajectories is out of step with "
+                                "the kernels); pass --record 0 to skip recording")
+        return rows, recording

@@ -17,32 +17,38 @@ wave.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from pathlib import Path
+
 import numpy as np
 
 from .. import seeding
 from ..config import Config
 from ..errors import MinibotsError
+from ..models import ODE, PHYSICAL_MODELS, SURROGATE
 from ..motion import lockstep
 from ..kernels.learning import WINS
 from ..kernels.motion.slots import MOTION_STAT_COLUMNS, make_slots
+from ..trajectories import Recording
 from ..world import build_rules, build_world_for
 from .state import TrainResult
 
 # A wave holds up to this many episodes per slot. The slots whose episodes have ended wait
 # for the wave's longest one, so short waves idle (about 70 % of the surrogate's slot
 # visits at 4); an ode wave is long already (and Ctrl-C waits for its end).
-WAVE_SLOTS = {"surrogate": 32, "ode": 4}
+WAVE_SLOTS = {SURROGATE: 32, ODE: 4}
 MOVER_PURPOSE = 5         # seeding purpose of the motion model's streams during training
 
 
 class MotionBackend:
     """Training and testing under a physical motion model, in waves of episodes."""
 
-    def __init__(self, config: Config):
-        self.model = config.motion.model
-        if self.model not in lockstep.PHYSICAL_MODELS:
-            raise MinibotsError(f"motion.model = {self.model!r}: expected surrogate or ode")
-        self.config = config
+    precompiled = False  # its kernels compile on first use, within the first wave
+
+    def __init__(self, config: Config, model: str):
+        if model not in PHYSICAL_MODELS:
+            raise MinibotsError(f"motion.model = {model!r}: expected surrogate or ode")
+        self.model, self.config = model, config
         self.world = build_world_for(config)
         self.rules = lockstep.motion_rules(build_rules(config), config)
         self.geo = lockstep.geometry(config)
@@ -78,7 +84,23 @@ class MotionBackend:
         lockstep.play(q, result.rng, self.world, self.rules, self.geo, mover, slots, upto,
                       True, counters, self.stats, self.checks, note)
 
-    def test(self, result: TrainResult, episodes: int, rng: np.ndarray, seed: int) -> list[dict]:
+    def check(self) -> None:
+        """Refuse a missing or mismatched calibration of the surrogate (making a mover
+        reads it)."""
+        path = self.config.motion.calibration
+        if path is not None and not Path(path).is_file():
+            raise MinibotsError(f"motion.calibration = {path}: no such file")
+        lockstep.make_mover(self.config, self.model, (1, 1, self.world.cell.shape[0]), 0)
+
+    def test(self, q: np.ndarray, episodes: int, rng: np.ndarray, seed: int,
+             runs: list[int], progress: Callable[..., None] | None = None,
+             record: int = 0) -> tuple[list[dict], Recording | None]:
         """Greedy test rows of every run on ``episodes`` episodes from ``rng`` (advanced),
-        the motion model seeded from ``seed``."""
-        return lockstep.evaluate_motion(result.q, self.config, self.model, episodes, rng, seed)
+        the motion model seeded from ``seed``, rows numbered by ``runs``; with ``record``
+        > 0 the first ``record`` episodes per run recorded as they are played."""
+        recorder = (lockstep.Recorder(q.shape[0], q.shape[1], min(record, episodes))
+                    if record else None)
+        rows = lockstep.evaluate_motion(q, self.config, self.model, episodes, rng, seed,
+                                        progress, recorder, self.world, self.rules)
+        rows = [{**row, "run": index} for row, index in zip(rows, runs)]
+        return rows, None if recorder is None else recorder.recording()

@@ -15,6 +15,7 @@ import numpy as np
 from .. import seeding
 from ..config import Config
 from ..errors import MinibotsError
+from ..models import family
 from ..rules import CAUSES, N_ACTIONS
 from ..kernels.learning import COUNTER_COLUMNS, ROBOT_STEPS, STAT_COLUMNS
 from ..world import build_world_for
@@ -109,7 +110,8 @@ def run_indices(config: Config, runs: list[int] | None = None) -> list[int]:
     if not chosen or chosen[0] < 0 or chosen[-1] >= config.train.runs:
         raise MinibotsError(f"--runs {','.join(map(str, runs))}: expected run indices from 0 "
                             f"to {config.train.runs - 1} (train.runs = {config.train.runs})")
-    if chosen != list(range(config.train.runs)) and config.motion.model != "grid":
+    independent = family(config.motion.model).independent_runs
+    if chosen != list(range(config.train.runs)) and not independent:
         raise MinibotsError(f"--runs: a subset of runs needs motion.model grid (under "
                             f"{config.motion.model} the runs of a training share the motion "
                             f"model's streams)")
