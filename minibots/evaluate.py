@@ -84,10 +84,12 @@ def trained_runs(summary: dict, config: Config) -> list[int]:
     return runs
 
 
-def _load_tables(path: Path, config: Config, n_states: int, runs: int) -> np.ndarray:
-    robots = len(config.scenario.goals)
+def _load_tables(path: Path, config: Config, runs: int) -> np.ndarray:
+    from .world import table_shape
+
     keys = ("q",) if config.algorithm == "single" else ("q_a", "q_b")
-    shape = (runs, robots, n_states, 8)
+    whole = table_shape(config, runs)
+    shape = whole[:3] + whole[4:]   # each table of tables.npz
     try:
         with np.load(path, allow_pickle=False) as data:
             if not isinstance(data, np.lib.npyio.NpzFile):
@@ -117,8 +119,6 @@ def _load_tables(path: Path, config: Config, n_states: int, runs: int) -> np.nda
 def load_run(path: str | Path) -> LoadedRun:
     """Check a run directory (files present, complete, this format, readable, shapes
     matching its config) and load it; MinibotsError names the offending file."""
-    from .world import build_world_for
-
     path = existing_run_dir(path)
     summary = load_summary(path, complete=True) if (path / "summary.json").is_file() else {}
     # A sweep cell assembled from compact results whose tables are not on this machine.
@@ -129,17 +129,12 @@ def load_run(path: str | Path) -> LoadedRun:
         if not (path / name).is_file():
             raise MinibotsError(f"{path / name} is missing: {path} is not a complete run "
                                 f"directory (expected {', '.join(REQUIRED_FILES)})")
-    config = _load_config(path / "config.yaml")
-    try:
-        world = build_world_for(config)
-    except MinibotsError as exc:
-        raise MinibotsError(f"{path / 'config.yaml'}: {exc}") from None
+    config = _load_config(path / "config.yaml")   # its world checked (load_config)
     try:
         runs = trained_runs(summary, config)
     except MinibotsError as exc:
         raise MinibotsError(f"{path}/{exc}") from None
-    q = None if compact else _load_tables(path / "tables.npz", config, world.n_states,
-                                          len(runs))
+    q = None if compact else _load_tables(path / "tables.npz", config, len(runs))
     return LoadedRun(path=path, config=config, q=q, summary=summary, runs=runs)
 
 

@@ -337,12 +337,10 @@ def load_checkpoint(out: Path) -> TrainResult:
         raise MinibotsError(f"{out / 'config.yaml'} is not the config {path} was trained "
                             f"with (it was edited, or the checkpoint is older): restore it, "
                             f"or start the training again with --overwrite")
-    from .world import build_world_for
+    from .world import table_shape
 
-    world = build_world_for(config)
     runs = [int(r) for r in saved["runs"]]
-    shape = (len(runs), world.cell.shape[0], world.n_states,
-             1 if config.algorithm == "single" else 2, 8)
+    shape = table_shape(config, len(runs))
     if saved["q"].shape != shape or saved["rng"].shape != (len(runs), 4):
         raise MinibotsError(f"{path}: tables of shape {saved['q'].shape}, expected {shape} "
                             f"for {out / 'config.yaml'}")

@@ -11,8 +11,8 @@ import numpy as np
 from .errors import ConfigError
 from .kernels.grid import (ARRIVED, DOUBLE, DOUBLE_PAPER, FREE, MAX_START_DRAWS, OTHER_GOAL,
                            OWN_GOAL, SINGLE, ZONE, Rules, World)
-from .rules import (ACTION_DX, ACTION_DY, BODY_DIAMETER_CM, IN_ZONE, OFF_BOARD, ON_OTHER_GOAL,
-                    distance_class)
+from .rules import (ACTION_DX, ACTION_DY, BODY_DIAMETER_CM, IN_ZONE, N_ACTIONS, OFF_BOARD,
+                    ON_OTHER_GOAL, distance_class)
 
 if TYPE_CHECKING:   # types only: config.load_config checks geometry with this module
     from .config import Config, Scenario
@@ -145,7 +145,7 @@ def build_world(scenario: Scenario) -> World:
     closeness = 1.0 - np.sqrt(d2) / diagonal_cm
     closeness[no_neighbour] = 0.0
     dist_class = distance_class(d2)
-    stride = 9 if n > 1 else 1
+    stride = state_stride(n)
     return World(
         **padded_layout(cell, start_cells, stride),
         size=size, cell=cell,
@@ -155,6 +155,20 @@ def build_world(scenario: Scenario) -> World:
         min_spacing2=int(min_spacing2), closeness=closeness,
         dist_class=dist_class.astype(np.int64), no_neighbour=int(no_neighbour),
         state_stride=stride, n_states=size * size * stride)
+
+
+def state_stride(robots: int) -> int:
+    """States per lattice point: 3 distance classes x 3 gradient signs when a robot has
+    neighbours, else 1."""
+    return 9 if robots > 1 else 1
+
+
+def table_shape(config: Config, runs: int) -> tuple[int, int, int, int, int]:
+    """Shape of the Q tables of ``runs`` runs of a config: (runs, robots, states, tables,
+    actions), tables 1 (single Q) or 2 (A then B)."""
+    robots, size = len(config.scenario.goals), config.scenario.board_cm + 1
+    tables = 1 if config.algorithm == "single" else 2
+    return (runs, robots, size * size * state_stride(robots), tables, N_ACTIONS)
 
 
 def padded_outcome(cell: np.ndarray) -> np.ndarray:

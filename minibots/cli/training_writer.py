@@ -63,7 +63,7 @@ class TrainingWriter:
         from ..training import train
 
         result = train(self.state.config, progress=progress, resume=self.state,
-                       checkpoint=self._checkpoint)
+                       checkpoint=self._checkpoint, backend=self.backend)
         if result.interrupted:   # a stop during the final test writes no checkpoint
             rundir.set_status(self.out, "interrupted")
         return result

@@ -31,7 +31,7 @@ def one_move(cfg: Config, n: int, seed: int = 0) -> tuple[float, float, float]:
     from ..kernels.motion.slots import MOTION_STAT_COLUMNS, begin_decisions, make_slots
     from .. import layout as L
     from ..kernels.learning import COUNTER_COLUMNS
-    from ..world import build_rules, build_world_for
+    from ..world import build_rules, build_world_for, table_shape
     from . import lockstep
 
     world, rules, geo = build_world_for(cfg), build_rules(cfg), lockstep.geometry(cfg)
@@ -42,7 +42,7 @@ def one_move(cfg: Config, n: int, seed: int = 0) -> tuple[float, float, float]:
     s.xi[:], s.yi[:] = 5, 20
     s.action[0, :, 0] = np.arange(n) % 8
     mover = lockstep.OdeMover(cfg, shape, seed)
-    q = np.zeros((1, 1, world.n_states, 2, 8))
+    q = np.zeros(table_shape(cfg, 1))
     counters = np.zeros((1, len(COUNTER_COLUMNS)), np.int64)
     begin_decisions(q, world, rules, geo, np.array([[1, 2, 3, 4]], np.uint64), s, n, False,
                     mover.moving, counters)

@@ -117,7 +117,7 @@ def stop_requests() -> Iterator[StopRequests]:
 def train(config: Config, progress: Callable[[Progress], None] | None = None,
           chunk_seconds: float = 0.5, resume: TrainResult | None = None,
           checkpoint: Callable[[TrainResult], None] | None = None,
-          runs: list[int] | None = None) -> TrainResult:
+          runs: list[int] | None = None, backend: Backend | None = None) -> TrainResult:
     """Train ``config.train.runs`` independent runs, or only those of index ``runs`` (each
     with the results it has among all), or continue ``resume``.
 
@@ -127,11 +127,11 @@ def train(config: Config, progress: Callable[[Progress], None] | None = None,
     (``interrupted`` set, ``episodes_done`` = train.episodes, no test rows): resumed, only
     the test runs. Calls only set how often Python regains control: the tables are
     identical for any chunking, and after a resume, because each run's generator state
-    persists.
+    persists. ``backend``: the config's back-end, if made already (check_backend).
     """
     if runs is not None:
         run_indices(config, runs)   # a subset under a physical motion model is refused
-    backend = backend_for(config, chunk_seconds)
+    backend = backend_for(config, chunk_seconds) if backend is None else backend
     t = config.train
     result = resume if resume is not None else start_state(config, runs)
     result.interrupted = False

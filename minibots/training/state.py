@@ -16,9 +16,9 @@ from .. import seeding
 from ..config import Config
 from ..errors import MinibotsError
 from ..models import family
-from ..rules import CAUSES, N_ACTIONS
+from ..rules import CAUSES
 from ..kernels.learning import COUNTER_COLUMNS, ROBOT_STEPS, STAT_COLUMNS
-from ..world import build_world_for
+from ..world import table_shape
 
 
 @dataclass
@@ -121,11 +121,9 @@ def run_indices(config: Config, runs: list[int] | None = None) -> list[int]:
 def start_state(config: Config, runs: list[int] | None = None) -> TrainResult:
     """Zeroed tables and fresh generator states: episode 0 of every run, or of the runs
     listed (each with the streams it has among all of the config's runs)."""
-    world = build_world_for(config)
     t = config.train
     count = t.runs if runs is None else len(run_indices(config, runs))
-    tables = 1 if config.algorithm == "single" else 2
-    q = _allocate_tables((count, world.cell.shape[0], world.n_states, tables, N_ACTIONS))
+    q = _allocate_tables(table_shape(config, count))
     indices = run_indices(config, runs)   # after the size check: train.runs may be absurd
     return TrainResult(config=config, runs=indices, q=q,
                        rng=seeding.states(t.seed, indices, seeding.TRAIN),
