@@ -252,12 +252,18 @@ def start_run(out: Path, result: TrainResult, overwrite: bool = False) -> dirloc
     return lock
 
 
-def lock_run(out: Path) -> dirlock.DirLock:
-    """Lock the training run directory DIR for ``--resume``: refused if it is not one or
-    another process writes it."""
+def _resumed(out: Path) -> Path:
+    """The directory of ``--resume DIR``, refused if there is none."""
     out = Path(out)
     if not out.is_dir():
         raise MinibotsError(f"--resume {out}: not a run directory")
+    return out
+
+
+def lock_run(out: Path) -> dirlock.DirLock:
+    """Lock the training run directory DIR for ``--resume``: refused if it is not one or
+    another process writes it."""
+    out = _resumed(out)
     if directory_kind(out) not in (TRAINING, None):
         raise MinibotsError(f"--resume {out}: a {directory_kind(out)} directory, not a "
                             f"{TRAINING}")
@@ -304,9 +310,7 @@ def load_checkpoint(out: Path) -> TrainResult:
     """The training state saved in DIR, checked to be resumable by this minibots."""
     from .kernels import SOURCE_KEY
 
-    out = Path(out)
-    if not out.is_dir():
-        raise MinibotsError(f"--resume {out}: not a run directory")
+    out = _resumed(out)
     doc = load_summary(out)
     if doc.get("status") == "complete":
         raise MinibotsError(f"--resume {out}: the training is already complete")
@@ -333,12 +337,10 @@ def load_checkpoint(out: Path) -> TrainResult:
         raise MinibotsError(f"{out / 'config.yaml'} is not the config {path} was trained "
                             f"with (it was edited, or the checkpoint is older): restore it, "
                             f"or start the training again with --overwrite")
-    from .world import build_world_for
+    from .world import table_shape
 
-    world = build_world_for(config)
     runs = [int(r) for r in saved["runs"]]
-    shape = (len(runs), world.cell.shape[0], world.n_states,
-             1 if config.algorithm == "single" else 2, 8)
+    shape = table_shape(config, len(runs))
     if saved["q"].shape != shape or saved["rng"].shape != (len(runs), 4):
         raise MinibotsError(f"{path}: tables of shape {saved['q'].shape}, expected {shape} "
                             f"for {out / 'config.yaml'}")

@@ -22,6 +22,7 @@ import numpy as np
 from . import seeding
 from .config import Config
 from .errors import MinibotsError
+from .models import family
 from .report import plus_minus
 from .rules import MOVE_CAUSES
 from .rules import REPORTED_CAUSES as CAUSES
@@ -145,7 +146,7 @@ def motion_aggregate(rows: list[dict]) -> dict:
 
 def _motion_aggregate(ev: Evaluation) -> dict:
     """motion, its action and motion_aggregate (physical models)."""
-    if ev.motion == "grid":
+    if not family(ev.motion).motion_measures:
         return {}
     return {"motion": ev.motion, "motion_action": ev.run.config.motion.action,
             **motion_aggregate(ev.rows)}
@@ -231,11 +232,16 @@ def _labels(rows: list[dict]) -> list[str]:
     return labels
 
 
+def check_metrics(metrics: str) -> None:
+    """--metrics: one of the METRICS readings."""
+    if metrics not in METRICS:
+        raise MinibotsError(f"--metrics = {metrics!r}: expected one of {METRIC_NAMES}")
+
+
 def table2(rows: list[dict], metrics: str = "strict") -> tuple[list[str], list[list[str]]]:
     """Header and body of the Table 2 view: one row per scenario, for each algorithm
     given (Double Q first, Single Q last) the chosen reading of success and path."""
-    if metrics not in METRICS:
-        raise MinibotsError(f"--metrics = {metrics!r}: expected one of {METRIC_NAMES}")
+    check_metrics(metrics)
     algorithms = [a for a in ALGORITHM_LABELS if any(r["algorithm"] == a for r in rows)]
     labels = _labels(rows)
     order: list[str] = []

@@ -9,6 +9,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from ..config import Config, from_dict
+from ..models import ODE
 
 # (label, motion.cell_solver, robot.solver overrides): the spec's setting, the default, and
 # the step the ode evaluations set before the fast setting (dt 2.5e-5 s, tolerance 1e-7).
@@ -20,7 +21,7 @@ SETTINGS = (("spec (dt 1e-5 s, tol 1e-7)", "spec", {}),
 def move_config(cell_solver: str, solver: dict) -> Config:
     """The single scenario under ode cell moves with a cell solver and robot.solver keys."""
     return from_dict({"scenario": "single", "robot": {"solver": solver},
-                      "motion": {"model": "ode", "action": "cell", "cell_solver": cell_solver}})
+                      "motion": {"model": ODE, "action": "cell", "cell_solver": cell_solver}})
 
 
 def one_move(cfg: Config, n: int, seed: int = 0) -> tuple[float, float, float]:
@@ -28,8 +29,9 @@ def one_move(cfg: Config, n: int, seed: int = 0) -> tuple[float, float, float]:
     actions in turn) in one fused joint step: (simulated robot-s, wall s, PGS sweeps per
     step)."""
     from ..kernels.motion.slots import MOTION_STAT_COLUMNS, begin_decisions, make_slots
-    from ..physics import layout as L
-    from ..world import build_rules, build_world_for
+    from .. import layout as L
+    from ..kernels.learning import COUNTER_COLUMNS
+    from ..world import build_rules, build_world_for, table_shape
     from . import lockstep
 
     world, rules, geo = build_world_for(cfg), build_rules(cfg), lockstep.geometry(cfg)
@@ -40,8 +42,8 @@ def one_move(cfg: Config, n: int, seed: int = 0) -> tuple[float, float, float]:
     s.xi[:], s.yi[:] = 5, 20
     s.action[0, :, 0] = np.arange(n) % 8
     mover = lockstep.OdeMover(cfg, shape, seed)
-    q = np.zeros((1, 1, world.n_states, 2, 8))
-    counters = np.zeros((1, 3), np.int64)
+    q = np.zeros(table_shape(cfg, 1))
+    counters = np.zeros((1, len(COUNTER_COLUMNS)), np.int64)
     begin_decisions(q, world, rules, geo, np.array([[1, 2, 3, 4]], np.uint64), s, n, False,
                     mover.moving, counters)
     mover.start(s.fresh, s.x, s.y, s.psi0)

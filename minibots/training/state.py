@@ -15,9 +15,10 @@ import numpy as np
 from .. import seeding
 from ..config import Config
 from ..errors import MinibotsError
-from ..rules import CAUSES, N_ACTIONS
-from ..kernels.learning import STAT_COLUMNS
-from ..world import build_world_for
+from ..models import family
+from ..rules import CAUSES
+from ..kernels.learning import COUNTER_COLUMNS, ROBOT_STEPS, STAT_COLUMNS
+from ..world import table_shape
 
 
 @dataclass
@@ -41,7 +42,7 @@ class TrainResult:
                                        # (a sweep cell assembled from compact results)
     rng: np.ndarray                    # (runs, 4) uint64: training streams, as advanced
     curve_rng: np.ndarray              # (runs, 4) uint64: learning-curve test streams
-    counters: np.ndarray               # (runs, 3) int64: robot-steps, wins, start failure
+    counters: np.ndarray               # (runs, 3) int64: learning.COUNTER_COLUMNS
     curve: list[dict] = field(default_factory=list)
     test: list[dict] = field(default_factory=list)
     episodes_done: int = 0
@@ -50,7 +51,7 @@ class TrainResult:
 
     @property
     def robot_steps(self) -> int:
-        return int(self.counters[:, 0].sum())
+        return int(self.counters[:, ROBOT_STEPS].sum())
 
 
 def stats_to_rows(stats: np.ndarray, runs: list[int] | None = None) -> list[dict]:
@@ -113,7 +114,8 @@ def run_indices(config: Config, runs: list[int] | None = None) -> list[int]:
     if not chosen or chosen[0] < 0 or chosen[-1] >= config.train.runs:
         raise MinibotsError(f"--runs {','.join(map(str, runs))}: expected run indices from 0 "
                             f"to {config.train.runs - 1} (train.runs = {config.train.runs})")
-    if chosen != list(range(config.train.runs)) and config.motion.model != "grid":
+    independent = family(config.motion.model).independent_runs
+    if chosen != list(range(config.train.runs)) and not independent:
         raise MinibotsError(f"--runs: a subset of runs needs motion.model grid (under "
                             f"{config.motion.model} the runs of a training share the motion "
                             f"model's streams)")
@@ -123,13 +125,11 @@ def run_indices(config: Config, runs: list[int] | None = None) -> list[int]:
 def start_state(config: Config, runs: list[int] | None = None) -> TrainResult:
     """Zeroed tables and fresh generator states: episode 0 of every run, or of the runs
     listed (each with the streams it has among all of the config's runs)."""
-    world = build_world_for(config)
     t = config.train
     count = t.runs if runs is None else len(run_indices(config, runs))
-    tables = 1 if config.algorithm == "single" else 2
-    q = _allocate_tables((count, world.cell.shape[0], world.n_states, tables, N_ACTIONS))
+    q = _allocate_tables(table_shape(config, count))
     indices = run_indices(config, runs)   # after the size check: train.runs may be absurd
     return TrainResult(config=config, runs=indices, q=q,
                        rng=seeding.states(t.seed, indices, seeding.TRAIN),
                        curve_rng=seeding.states(t.seed, indices, seeding.CURVE),
-                       counters=np.zeros((len(indices), 3), np.int64))
+                       counters=np.zeros((len(indices), len(COUNTER_COLUMNS)), np.int64))
