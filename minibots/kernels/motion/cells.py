@@ -5,7 +5,7 @@ neighbouring one (``Slots.tx, ty``, set by ``kernels.begin_decisions``). While t
 model drives the robots there, ``aim`` points every moving robot's commanded heading at its
 target every motion.steer_s, and ``check_moves`` runs after every check interval:
 arrival within motion.arrive_mm (the robot stops and waits), the centre in the zone
-(``slots.in_zone``, motion.zone_check) or off the board, centres within a body diameter
+(``places.in_zone``, motion.zone_check) or off the board, centres within a body diameter
 (any counted pair), and the timeout
 (``stalled``). A failure stops every robot of its episode. ``end_moves`` then scores the
 step with the grid's own joint step on the lattice points (``grid.joint_step``: state,
@@ -24,7 +24,8 @@ from ..options import INLINE_JIT, JIT, PARALLEL_JIT
 from ..physics.dynamics import advance_robot
 from ...layout import C_CHI
 from ...rules import COLLISION_IN_MOVE, OFF_BOARD_IN_MOVE, STALLED, ZONE_IN_MOVE
-from .slots import close_step, in_zone, learn_step, mark_collisions, off_board, take_centres
+from .places import in_zone, off_board
+from .slots import close_step, learn_step, mark_collisions, take_centres
 
 
 @njit(**JIT)

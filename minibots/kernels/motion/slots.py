@@ -38,11 +38,12 @@ import numpy as np
 from numba import njit
 
 from ...rules import MOVE_CAUSES
-from ..grid import (ACTION_DX, ACTION_DY, COLLISION, IN_ZONE, OFF_BOARD, STEP_LIMIT, ZONE, _counts,
-                    cell_outcome, draw_starts, encode_state, epsilon_at, step_reward)
+from ..grid import (ACTION_DX, ACTION_DY, COLLISION, STEP_LIMIT, _counts,
+                    draw_starts, encode_state, epsilon_at, step_reward)
 from ..learning import (ROBOT_STEPS, START_FAILED, STAT_COLUMNS, WINS, choose_action, tally,
                        tally_robots, update)
 from ..options import INLINE_JIT, JIT, SERIAL_JIT
+from .places import nearest_point, place
 from ..rng import uniform
 
 # Per-run statistics: learning.STAT_COLUMNS, these sums over successful episodes, then the
@@ -131,42 +132,6 @@ def make_slots(runs: int, slots: int, robots: int, first_episode: int = 0) -> Sl
         ty=z(per_robot, np.int64), d2_grid=z(per_robot, np.int64), clock_s=z(shape),
         step_s=z(shape), given_start=z(shape, np.bool_),
         given_actions=z(shape, np.bool_), started=np.full(runs, first_episode, np.int64))
-
-
-@njit(**INLINE_JIT)
-def nearest_point(v, size):
-    """Nearest lattice coordinate of v (cm), clamped to the board."""
-    k = np.int64(math.floor(v + 0.5))
-    return min(max(k, 0), size - 1)
-
-
-@njit(**INLINE_JIT)
-def off_board(geo, xc, yc):
-    """Whether a centre (cm) is off the board: outside it by more than the margin."""
-    return not (geo.board_lo <= xc <= geo.board_hi and geo.board_lo <= yc <= geo.board_hi)
-
-
-@njit(**INLINE_JIT)
-def in_zone(world, geo, i, xc, yc):
-    """Whether robot i's centre (cm) is in the zone under motion.zone_check: inside the
-    zone's closed rectangle (region), or on the cell of a zone point (nearest_point)."""
-    if geo.zone_region:
-        return geo.zone_x_lo <= xc <= geo.zone_x_hi and geo.zone_y_lo <= yc <= geo.zone_y_hi
-    return world.cell[i, nearest_point(xc, world.size), nearest_point(yc, world.size)] == ZONE
-
-
-@njit(**INLINE_JIT)
-def place(world, geo, i, xc, yc):
-    """Failure flags and arrival of robot i with its centre at (xc, yc) cm: off the board,
-    in the zone (in_zone), else the outcome of its nearest lattice point (goals)."""
-    if off_board(geo, xc, yc):
-        return OFF_BOARD, False
-    flags, arrived = cell_outcome(world, i, nearest_point(xc, world.size),
-                                  nearest_point(yc, world.size))
-    flags &= ~IN_ZONE
-    if in_zone(world, geo, i, xc, yc):
-        return flags | IN_ZONE, False
-    return flags, arrived
 
 
 @njit(**INLINE_JIT)

@@ -18,7 +18,8 @@ from numba import njit, prange
 from ..grid import _counts
 from ..learning import START_FAILED
 from ..options import INLINE_JIT, JIT, PARALLEL_JIT, SERIAL_JIT
-from .slots import begin_run, check_slot, end_run, nearest_point, settle_slot
+from .places import nearest_point
+from .slots import begin_run, check_slot, end_run, settle_slot
 from .surrogate_kinematics import (CCW, CW, MOVED, REST, ROTATE, SPEED_BOUND, TRANSLATE,
                                    advance_body, draw_rates, enter, heading_error,
                                    turn_yaw_jump, wrap)
