@@ -73,7 +73,8 @@ def load(runs_dir: Path) -> dict[str, list[dict]]:
 
 
 def summarise(docs: list[dict]) -> dict[str, dict]:
-    """Per model: mean / std over the runs that have it, its runs and test episodes."""
+    """Per model: mean / std over the runs that have it, its runs and test episodes per run
+    (a range where runs differ)."""
     out = {}
     for model in MODELS:
         rows = [rates(doc[model]) for doc in docs if model in doc]
@@ -83,7 +84,8 @@ def summarise(docs: list[dict]) -> dict[str, dict]:
         if model != "grid":
             agg |= motion_aggregate(rows)
         agg["runs"] = len(rows)
-        agg["episodes"] = rows[0].get("test_episodes", 1000)
+        counts = sorted({row.get("test_episodes", 1000) for row in rows})
+        agg["episodes"] = "-".join(str(c) for c in (counts[0], counts[-1])[:len(counts)])
         out[model] = agg
     return out
 
