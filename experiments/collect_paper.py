@@ -1,10 +1,10 @@
 """Bring the finished runs of a paper computation into this checkout, between sessions.
 
-    .venv/bin/python experiments/collect_paper.py SOURCE [SWEEP ...]
+    .venv/bin/python experiments/collect_paper.py SOURCE [RESULTS_DIR ...]
 
 SOURCE is the checkout the long ``minibots sweep --profile paper`` runs in (a git worktree
-of a fixed commit, e.g. ../paper; experiments/README.md says how it is started). For each
-sweep (default: every one SOURCE has under experiments/results/paper/):
+of a fixed commit, e.g. ../long; experiments/README.md says how it is started). For each
+sweep (RESULTS_DIR as in SWEEPS, e.g. paper/readings; default: every one SOURCE has):
 
 1. copy every finished run's compact result (runs/run-NNN.json and .npz, not the Q tables
    kept on that machine) that is not here yet;
@@ -31,7 +31,11 @@ from minibots.config import dump_yaml, load_config
 from minibots.sweep import load_sweep
 
 REPO = Path(__file__).resolve().parent.parent
-RESULTS = Path("experiments") / "results" / "paper"
+RESULTS = Path("experiments") / "results"
+# Results directory (under experiments/results) -> the sweep file that writes it.
+SWEEPS = {"paper/table2": "table2", "paper/fig5_single": "fig5_single",
+          "paper/table2_unparked": "table2_unparked", "paper/fig7_kc": "fig7_kc",
+          "paper/readings": "readings_paper", "scaling": "scaling"}
 
 
 def copy_runs(source: Path, target: Path) -> int:
@@ -76,7 +80,7 @@ def rehash(target: Path, sweep) -> set[str]:
 
 def collect(source_root: Path, name: str) -> None:
     source, target = source_root / RESULTS / name, REPO / RESULTS / name
-    sweep = load_sweep(REPO / "experiments" / f"{name}.yaml", profile="paper")
+    sweep = load_sweep(REPO / "experiments" / f"{SWEEPS[name]}.yaml", profile="paper")
     copied = copy_runs(source, target)
     for cell in sweep.cells:
         config = sweep_runs.cell_dir(source, cell) / "config.yaml"
@@ -104,7 +108,10 @@ def collect(source_root: Path, name: str) -> None:
 
 def main(argv: list[str]) -> None:
     source_root = Path(argv[0]).resolve()
-    names = argv[1:] or sorted(p.name for p in (source_root / RESULTS).iterdir() if p.is_dir())
+    names = argv[1:] or [n for n in SWEEPS if (source_root / RESULTS / n / "cells").is_dir()]
+    unknown = [n for n in names if n not in SWEEPS]
+    if unknown:
+        raise SystemExit(f"{', '.join(unknown)}: expected one of {', '.join(SWEEPS)}")
     for name in names:
         collect(source_root, name)
 
