@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# The long computations, one after another, each resuming from the result files already
+# there (run it again after any stop). Start it in a worktree of a fixed commit, niced,
+# with the main checkout's venv:
+#   git worktree add ../long HEAD && cd ../long
+#   nohup nice -n 19 bash experiments/long_runs.sh > ../long.log 2>&1 &
+# and bring what finished into the main checkout (experiments/README.md, "The paper
+# computation, over several sittings"):
+#   1. paper/readings   f reading by reading at the paper's budget   (about 5.5 CPU h)
+#   2. physics transfer  Table 2 under the dynamics, ode 20 episodes per run, and the
+#                        policies trained on under the surrogate      (about 12 CPU h)
+#   3. metric readings   Table 2's single-Q runs trained again        (about 1 CPU h)
+#   4. scaling           the ring family, 1-8 robots                   (about 7.5 CPU h)
+# STAGES="2 3" runs only those.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PYTHON:-$(cd ../main && pwd)/.venv/bin/python}
+export PYTHONPATH=$PWD   # this checkout's code, whatever the venv has installed
+mb() { "$PY" -c 'from minibots.cli import app; app()' "$@"; }
+stage() { echo "== $(date -u +%Y-%m-%dT%H:%M:%SZ) stage $1: $2 ($(git rev-parse --short HEAD))"; }
+wants() { [[ " ${STAGES:-1 2 3 4} " == *" $1 "* ]]; }
+
+if wants 1; then
+  stage 1 "f readings (experiments/readings_paper.yaml)"
+  mb sweep --config experiments/readings_paper.yaml --out experiments/results/paper/readings \
+    --profile paper --workers 2
+fi
+if wants 2; then
+  stage 2 "Table 2 under the dynamics (experiments/physics_transfer.py)"
+  "$PY" experiments/physics_transfer.py c a b d e f --ode-episodes 20 --workers 2
+fi
+if wants 3; then
+  stage 3 "metric readings of the single-Q runs (experiments/metric_readings.py)"
+  "$PY" experiments/metric_readings.py algorithm=single --workers 2
+fi
+if wants 4; then
+  stage 4 "scaling (experiments/scaling.yaml)"
+  mb sweep --config experiments/scaling.yaml --out experiments/results/scaling \
+    --profile paper --workers 2
+fi
+echo "== $(date -u +%Y-%m-%dT%H:%M:%SZ) done"
