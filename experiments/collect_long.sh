@@ -2,18 +2,21 @@
 # Bring what experiments/long_runs.sh finished in SOURCE (its worktree) into this checkout,
 # then regenerate the tables that read it:
 #   bash experiments/collect_long.sh ../long
-# The sweeps' runs go through collect_paper.py (copied, re-hashed, cells assembled); the
+# The sweeps' runs go through collect_paper.py (copied, re-hashed, cells assembled: the
+# readings from long_runs.sh's worktree of their commit, beside SOURCE); the
 # run files physics_transfer.py and metric_readings.py wrote in SOURCE since it was made
 # (newer than its checkout of this script) are copied over. Review, then commit.
 set -euo pipefail
 src=$(cd "${1:?usage: collect_long.sh SOURCE}" && pwd)
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-.venv/bin/python}
-sweeps=()
-for d in paper/readings scaling; do
-  [ -d "$src/experiments/results/$d/cells" ] && sweeps+=("$d")
+readings=$(sed -n 's/^READINGS_COMMIT=//p' experiments/long_runs.sh)
+for where in "$(dirname "$src")/readings-$readings:paper/readings" "$src:scaling"; do
+  dir=${where%%:*} sweep=${where##*:}
+  if [ -d "$dir/experiments/results/$sweep/cells" ]; then
+    "$PY" experiments/collect_paper.py "$dir" "$sweep"
+  fi
 done
-[ ${#sweeps[@]} -gt 0 ] && "$PY" experiments/collect_paper.py "$src" "${sweeps[@]}"
 copied=0
 while IFS= read -r f; do
   mkdir -p "$(dirname "$f")"

@@ -4,8 +4,8 @@
 # with the main checkout's venv:
 #   git worktree add ../long HEAD && cd ../long
 #   nohup nice -n 19 bash experiments/long_runs.sh > ../long.log 2>&1 &
-# and bring what finished into the main checkout (experiments/README.md, "The paper
-# computation, over several sittings"):
+# and bring what finished into the main checkout with experiments/collect_long.sh ../long
+# (experiments/README.md, "The paper computation, over several sittings"):
 #   1. paper/readings   f reading by reading at the paper's budget   (about 5.5 CPU h)
 #   2. physics transfer  Table 2 under the dynamics, ode 20 episodes per run, and the
 #                        policies trained on under the surrogate      (about 12 CPU h)
@@ -19,11 +19,20 @@ export PYTHONPATH=$PWD   # this checkout's code, whatever the venv has installed
 mb() { "$PY" -c 'from minibots.cli import app; app()' "$@"; }
 stage() { echo "== $(date -u +%Y-%m-%dT%H:%M:%SZ) stage $1: $2 ($(git rev-parse --short HEAD))"; }
 wants() { [[ " ${STAGES:-1 2 3 4} " == *" $1 "* ]]; }
+READINGS_COMMIT=f51e577
 
 if wants 1; then
-  stage 1 "f readings (experiments/readings_paper.yaml)"
-  mb sweep --config experiments/readings_paper.yaml --out experiments/results/paper/readings \
-    --profile paper --workers 2
+  # Every run of the readings comes from one kernel version, that of the commit the
+  # computation started from (READINGS_COMMIT), in a worktree of its own beside this one;
+  # the runs committed since are copied in first, so it resumes where it stopped.
+  stage 1 "f readings (experiments/readings_paper.yaml, at $READINGS_COMMIT)"
+  wt=$(cd .. && pwd)/readings-$READINGS_COMMIT
+  [ -d "$wt" ] || git worktree add --detach "$wt" "$READINGS_COMMIT"
+  mkdir -p "$wt/experiments/results/paper/readings"
+  cp -rn experiments/results/paper/readings/. "$wt/experiments/results/paper/readings/"
+  (cd "$wt" && PYTHONPATH="$wt" "$PY" -c 'from minibots.cli import app; app()' sweep \
+    --config experiments/readings_paper.yaml --out experiments/results/paper/readings \
+    --profile paper --workers 2)
 fi
 if wants 2; then
   stage 2 "Table 2 under the dynamics (experiments/physics_transfer.py)"
