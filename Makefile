@@ -28,7 +28,7 @@ test: $(STAMP)  ## Run the test suite without the slow reproduction checks, one 
 	$(BIN)/pytest -m "not slow" -q -n auto
 
 test-fast: $(STAMP)  ## The edit-run loop: every unit test and the quick kernel and cli ones (under a minute)
-	$(BIN)/pytest -m "(unit or fast) and not slow" -q
+	$(BIN)/pytest -m "(unit or fast) and not slow" -q -n auto
 
 test-all: $(STAMP)  ## Run every test, the slow reproduction checks included
 	$(BIN)/pytest -q
