@@ -1,6 +1,7 @@
 """Table 2 under the robot's dynamics, run by run (physics.md 9, cell moves).
 
     python experiments/physics_transfer.py [SCENARIO ...] [--workers 2] [--ode-episodes 5]
+    python experiments/physics_transfer.py --pilot SCENARIO RUN EPISODES POINTS
 
 The paper-budget double-Q policies of experiments/results/paper/table2 keep no Q tables, so
 each run r of a scenario's cell is trained again alone from the cell's committed config
@@ -44,10 +45,13 @@ ODE_PURPOSE = 7          # seeding purpose of a run's ode noise streams
 DYNAMICS_EPSILON = 0.05  # exploration while a grid policy goes on learning on the surrogate
 DYNAMICS_SEED = 1_000_000
 # Episodes of training on the surrogate per scenario (where a grid policy loses more than
-# 3 points under ode), past the plateau of run 0's learning curve on the surrogate: d's
-# is within 1 point of its final success from 130,000 episodes on. (f's still rises at
-# 400,000, 44 -> 69 %: its budget is not set yet.)
-DYNAMICS_EPISODES = {"d": 200_000}
+# 3 points under the dynamics), past the plateau of a pilot's learning curve on the
+# surrogate: d's run 0 is within 1 point of its final success from 130,000 episodes on;
+# b's run 10, its worst (64.3 %), reaches 96 % at 80,000 and stays at 99-100 % from
+# 140,000. f's run 0 (83.2 % as trained on the grid) falls to 44 % and is back at 84 % only
+# after 3,000,000, still rising: its budget waits for a longer pilot. The pilots' curves:
+# results/physics_transfer/pilots/ (--pilot, 2026-12-24).
+DYNAMICS_EPISODES = {"b": 200_000, "d": 200_000}
 
 
 def cell(scenario: str) -> Path:
@@ -170,6 +174,29 @@ def transfer_run(scenario: str, run: int, ode_episodes: int, dynamics: bool) -> 
     return doc
 
 
+def pilot(scenario: str, run: int, episodes: int, points: int) -> dict:
+    """Run ``run`` of the scenario's cell trained again, then on under the surrogate for
+    ``episodes`` with ``points`` learning-curve points: where its curve plateaus is the
+    budget DYNAMICS_EPISODES takes."""
+    import numba
+
+    from minibots import compact
+    from minibots.config import load_config
+    from minibots.rundir import git_revision
+    from minibots.training import train
+
+    numba.set_num_threads(1)
+    config = load_config(cell(scenario) / "config.yaml")
+    t0 = time.perf_counter()
+    result = train(config, runs=[run])
+    t1 = time.perf_counter()
+    more = continue_on_surrogate(result.q, config, run, episodes, points)
+    return {"scenario": scenario, "run": run, "episodes": episodes, "curve_points": points,
+            "git_revision": git_revision(), "train_s": t1 - t0,
+            "dynamics_s": time.perf_counter() - t1, "robot_steps": more.robot_steps,
+            "curve": [compact.clean(row) for row in more.curve]}
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("scenarios", nargs="*", default=list(SCENARIOS))
@@ -178,7 +205,22 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--no-dynamics", dest="dynamics", action="store_false",
                         help="skip the training on the surrogate (DYNAMICS_EPISODES)")
     parser.add_argument("--out", type=Path, default=OUT)
+    parser.add_argument("--pilot", nargs=4, type=str, metavar=("SCENARIO", "RUN", "EPISODES",
+                                                               "POINTS"),
+                        help="instead: one run's learning curve on the surrogate, written to "
+                             "OUT/../pilots/SCENARIO-run-RUN-EPISODES.json")
     args = parser.parse_args(argv)
+    if args.pilot:
+        scenario, run, episodes, points = args.pilot[0], *map(int, args.pilot[1:])
+        doc = pilot(scenario, run, episodes, points)
+        path = args.out.parent / "pilots" / f"{scenario}-run-{run:03d}-{episodes}.json"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(doc, indent=1) + "\n")
+        for row in doc["curve"]:
+            print(f"{row['episode']:>10,} episodes: {100 * row['success_rate']:5.1f} %")
+        print(f"wrote {path} ({doc['train_s']:.0f} s training, {doc['dynamics_s']:.0f} s on "
+              f"the surrogate)")
+        return
     tasks = [(s, r) for s in args.scenarios for r in range(20)
              if not done(result_path(args.out, s, r), args.ode_episodes, args.dynamics)]
     print(f"{len(tasks)} runs to do on {args.workers} workers", flush=True)
