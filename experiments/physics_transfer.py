@@ -11,6 +11,8 @@ fails) and then tested greedily, on the test starts of its own stream:
     grid                   its final test (eval.episodes, 1000)
     surrogate              the cell-move surrogate, 1000 episodes, motion.zone_check region
     surrogate_nearest      the same episodes under the earlier zone_check nearest_point
+    surrogate_synchronous  the same episodes with every move timed alike (departing at
+                           once, one duration, no stalls: synchronous_calibration)
     ode                    ode cell moves, --ode-episodes per run (0: not tested), at
                            the default motion.cell_solver (fast: dt 1/60 ms, PGS
                            tolerance 1e-3; the runs of 2026-12-22 made before it: dt 2.5e-5)
@@ -30,11 +32,14 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import replace
 from multiprocessing import get_context
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parent
 PAPER = ROOT / "results" / "paper" / "table2" / "cells"
@@ -87,24 +92,54 @@ def continue_on_surrogate(q, config, run: int, episodes: int, curve_points: int 
 
 
 def done(path: Path, ode_episodes: int, dynamics: bool) -> bool:
-    """Whether a run's file exists with at least ode_episodes ode test episodes, and the
-    dynamics stage if asked for (and planned for its scenario)."""
+    """Whether a run's file exists with at least ode_episodes ode test episodes, every
+    surrogate test, and the dynamics stage if asked for (and planned for its scenario)."""
     if not path.is_file():
         return False
     doc = json.loads(path.read_text())
     if dynamics and doc["scenario"] in DYNAMICS_EPISODES and "dynamics" not in doc:
         return False
+    if "surrogate_synchronous" not in doc:
+        return False
     return doc.get("ode", {}).get("test_episodes", 0) >= ode_episodes
 
 
+def synchronous_calibration(where: Path) -> Path:
+    """The shipped move calibration with the moves' timing taken out, written to
+    ``where``: every sample departs at once and takes the mean duration of all arrived
+    samples, none stalls or passes a side cell; the paths are as drawn. Under it the robots
+    of a joint step move in lockstep along straight segments, so what still fails in the
+    move is the geometry of the grid's plan, and what fails only under the calibrated
+    timing comes from moves that take different times (their turns)."""
+    from minibots.motion import move_calibration as mc
+    from minibots.motion.move_surrogate import default_calibration
+
+    doc = mc.load(default_calibration())
+    arrived = [d for row in doc["situations"].values()
+               for d, p in zip(row["duration_s"], row["progress"]) if p >= 1.0]
+    duration = float(np.mean(arrived))
+    for row in doc["situations"].values():
+        n = len(row["duration_s"])
+        row.update(duration_s=[duration] * n, depart_s=[0.0] * n, progress=[1.0] * n,
+                   side=[0.0] * n)
+    where.write_text(mc.dump(doc))
+    return where
+
+
 def tests_of(config, ode_episodes: int, nearest: bool = True) -> dict:
-    """The tests of a policy trained for ``config``: name -> (config, episodes)."""
+    """The tests of a policy trained for ``config``: name -> (config, episodes); with
+    ``nearest`` also the grid policy's readings of the surrogate (the earlier zone rule,
+    moves in lockstep)."""
     ode = replace(config, motion=replace(config.motion, model="ode"))
     tests = {"surrogate": (replace(config, motion=replace(config.motion, model="surrogate")),
                            SURROGATE_EPISODES)}
     if nearest:
         tests["surrogate_nearest"] = (replace(config, motion=replace(
             config.motion, model="surrogate", zone_check="nearest_point")),
+            SURROGATE_EPISODES)
+        lockstep = synchronous_calibration(Path(tempfile.mkdtemp()) / "synchronous.yaml")
+        tests["surrogate_synchronous"] = (replace(config, motion=replace(
+            config.motion, model="surrogate", calibration=str(lockstep))),
             SURROGATE_EPISODES)
     if ode_episodes:
         tests["ode"] = (ode, ode_episodes)

@@ -25,9 +25,10 @@ from paper_budget import settled_at
 
 HERE = Path(__file__).resolve().parent
 RUNS = HERE / "results" / "physics_transfer" / "runs"
-MODELS = ("grid", "surrogate", "ode", "surrogate_nearest")
+MODELS = ("grid", "surrogate", "ode", "surrogate_nearest", "surrogate_synchronous")
 LABELS = {"grid": "grid", "surrogate": "surrogate", "ode": "ode",
-          "surrogate_nearest": "surrogate, nearest-point zone"}
+          "surrogate_nearest": "surrogate, nearest-point zone",
+          "surrogate_synchronous": "surrogate, moves in lockstep"}
 MOVE_CAUSES = tuple(name for name, _ in MOVE_CAUSE_BITS)
 RUNS_PER_CELL = 20
 
@@ -44,7 +45,11 @@ judged as its region (`motion.zone_check: region`, the default). The last model 
 surrogate on the same episodes under the earlier rule, `motion.zone_check: nearest_point`
 (a centre was in the zone when its nearest lattice point was), which put the zone's
 corner on the midpoint of diagonals the grid allows: [`nearest_point/`](nearest_point/)
-keeps the table measured under that rule at da6c9da. Mean ± std over runs; path and time
+keeps the table measured under that rule at da6c9da. The runs tested from 2026-12-24 on
+also have the surrogate with the moves' timing taken out ("moves in lockstep": every move
+departs at once and takes the same time, no stalls, `physics_transfer.synchronous_calibration`):
+what fails in the move there is the geometry of the grid's plan, what fails only under the
+calibrated timing comes from moves that take different times. Mean ± std over runs; path and time
 over successful episodes. Written by `python experiments/transfer_table.py --readme` from
 the run files of `python experiments/physics_transfer.py` (`runs/<scenario>/`); a scenario
 appears with the runs done so far.
