@@ -579,3 +579,30 @@ def test_fused_cell_move_training_is_the_python_loop_s(monkeypatch, algorithm):
     assert fused.test == loop.test and fused.curve == loop.curve
     assert sum(row["collision_in_move_rate"] + row["stalled_rate"] + row["zone_rate"]
                + row["off_board_rate"] for row in loop.test) > 0
+
+
+def test_moves_in_lockstep_all_take_the_same_time(tmp_path):
+    """physics_transfer.synchronous_calibration: a valid move calibration in which every
+    move departs at once and takes one duration without stalling or passing a side cell,
+    whatever its turn, so the robots of a joint step move in lockstep."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "experiments"))
+    from physics_transfer import synchronous_calibration
+
+    path = synchronous_calibration(tmp_path / "lockstep.yaml")
+    doc = mc.load(path)
+    rows = list(doc["situations"].values())
+    (duration,) = {d for row in rows for d in row["duration_s"]}
+    assert len(rows) == len(ms.SITUATIONS) and 5.0 < duration < 60.0
+    assert all(set(row["depart_s"]) == {0.0} and set(row["progress"]) == {1.0}
+               and set(row["side"]) == {0.0} for row in rows)
+    cfg = cell_config(model="surrogate", robot={}, heading=90, calibration=str(path))
+    game = MotionGame(cfg)
+    game.reset(np.random.default_rng(0), starts=[[10, 10]])
+    times = []
+    for action in (0, 1, 5, 5):     # a first move, a turn, a reversal, straight on
+        game.step(np.array([action]))
+        times.append(game.slots.step_s[0, 0])
+    assert times == [duration] * 4
