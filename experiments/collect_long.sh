@@ -26,7 +26,7 @@ done < <(cd "$src" && find experiments/results/physics_transfer/runs \
            experiments/results/paper/metric_readings -name 'run-*.json' \
            -newer experiments/long_runs.sh 2>/dev/null | sort)
 echo "physics_transfer / metric_readings: $copied run files copied"
-"$PY" experiments/readings_paper_table.py
+"$PY" experiments/readings_paper_table.py --readme
 "$PY" experiments/transfer_table.py --readme > /dev/null
 if [ -d experiments/results/scaling/cells ]; then
   "$PY" experiments/scaling_table.py --readme

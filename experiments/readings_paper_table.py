@@ -79,7 +79,8 @@ def reading_cells() -> list[tuple[str, str, Path]]:
     return cells
 
 
-def readings_table() -> str:
+def readings_table(only_done: bool = False) -> str:
+    """One row per reading and algorithm (only those with runs, if ``only_done``)."""
     lines = ["| reading | algorithm | runs | no failure (%) | path (moves) | distance to the "
              "paper: points / % | success (%) | step limit (%) | collision (%) |",
              "|---|---|---|---|---|---|---|---|---|"]
@@ -87,7 +88,8 @@ def readings_table() -> str:
         rows = tests(runs_dir)
         want = 20 if "Table 2" in reading else RUNS[algorithm]
         if not rows:
-            lines.append(f"| {reading} | {LABELS[algorithm]} | 0 of {want} | | | | | | |")
+            if not only_done:
+                lines.append(f"| {reading} | {LABELS[algorithm]} | 0 of {want} | | | | | | |")
             continue
         ok, path = mean(rows, "no_failure_rate", 100), mean(rows, "path_steps")
         p_ok, p_path = paper("f", algorithm)
@@ -152,7 +154,8 @@ def main(args: list[str]) -> None:
     if "--readme" in args:
         doc = README.read_text()
         head, rest = doc.split(BEGIN)
-        README.write_text(head + BEGIN + readings_table() + END + rest.split(END, 1)[1])
+        README.write_text(head + BEGIN + readings_table(only_done=True) + END
+                          + rest.split(END, 1)[1])
     print(f"wrote {OUT}")
 
 
