@@ -8,7 +8,8 @@
 # (experiments/README.md, "The paper computation, over several sittings"):
 #   1. paper/readings   f reading by reading at the paper's budget   (about 5.5 CPU h)
 #   2. physics transfer  Table 2 under the dynamics, ode 20 episodes per run, and the
-#                        policies trained on under the surrogate      (about 12 CPU h)
+#                        policies of b, d, f trained on under the surrogate (about 21 CPU h:
+#                        f's 10,000,000 episodes take about 25 CPU min per run)
 #   3. metric readings   Table 2's single-Q runs trained again        (about 1 CPU h)
 #   4. scaling           the ring family, 1-8 robots                   (about 7.5 CPU h)
 # STAGES="2 3" runs only those.

@@ -53,10 +53,11 @@ DYNAMICS_SEED = 1_000_000
 # 3 points under the dynamics), past the plateau of a pilot's learning curve on the
 # surrogate: d's run 0 is within 1 point of its final success from 130,000 episodes on;
 # b's run 10, its worst (64.3 %), reaches 96 % at 80,000 and stays at 99-100 % from
-# 140,000. f's run 0 (83.2 % as trained on the grid) falls to 44 % and is back at 84 % only
-# after 3,000,000, still rising: its budget waits for a longer pilot. The pilots' curves:
-# results/physics_transfer/pilots/ (--pilot, 2026-12-24).
-DYNAMICS_EPISODES = {"b": 200_000, "d": 200_000}
+# 140,000. f's run 0 (83.2 % as trained on the grid) stays at 58-80 % while it explores
+# and rises in the last fifth, without exploration: to 84 % after 3,000,000 episodes, to
+# 88-93.5 % from 8,200,000 of 10,000,000 (within 3 points of its end from 8,800,000). The
+# pilots' curves: results/physics_transfer/pilots/ (--pilot, 2026-12-24).
+DYNAMICS_EPISODES = {"b": 200_000, "d": 200_000, "f": 10_000_000}
 
 
 def cell(scenario: str) -> Path:
