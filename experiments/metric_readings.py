@@ -118,11 +118,9 @@ def main(argv: list[str] | None = None) -> None:
 
 
 def save(out: Path, doc: dict) -> None:
-    path = result_path(out, doc["cell"], doc["run"])
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(doc, indent=1) + "\n")
-    tmp.replace(path)
+    from minibots.atomic import write_file
+
+    write_file(result_path(out, doc["cell"], doc["run"]), json.dumps(doc, indent=1) + "\n")
 
 
 if __name__ == "__main__":

@@ -246,12 +246,13 @@ def main(argv: list[str] | None = None) -> None:
                         help="instead: one run's learning curve on the surrogate, written to "
                              "OUT/../pilots/SCENARIO-run-RUN-EPISODES.json")
     args = parser.parse_args(argv)
+    from minibots.atomic import write_file
+
     if args.pilot:
         scenario, run, episodes, points = args.pilot[0], *map(int, args.pilot[1:])
         doc = pilot(scenario, run, episodes, points)
         path = args.out.parent / "pilots" / f"{scenario}-run-{run:03d}-{episodes}.json"
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(doc, indent=1) + "\n")
+        write_file(path, json.dumps(doc, indent=1) + "\n")
         for row in doc["curve"]:
             print(f"{row['episode']:>10,} episodes: {100 * row['success_rate']:5.1f} %")
         print(f"wrote {path} ({doc['train_s']:.0f} s training, {doc['dynamics_s']:.0f} s on "
@@ -271,11 +272,7 @@ def main(argv: list[str] | None = None) -> None:
             except Exception as exc:   # noqa: BLE001 - report the run and go on
                 print(f"[{k}/{len(tasks)}] {s} run {r} FAILED: {exc}", flush=True)
                 continue
-            path = result_path(args.out, s, r)
-            path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_suffix(".tmp")
-            tmp.write_text(json.dumps(doc, indent=1) + "\n")
-            tmp.replace(path)
+            write_file(result_path(args.out, s, r), json.dumps(doc, indent=1) + "\n")
             spent = " ".join(f"{k2} {v:.0f} s" for k2, v in doc["seconds"].items())
             rates = " ".join(f"{m} {doc[m]['success_rate']:.3f}" for m in
                              ("grid", "surrogate", "surrogate_nearest", "ode") if m in doc)

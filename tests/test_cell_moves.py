@@ -496,6 +496,20 @@ def test_the_move_surrogate_agrees_with_ode_on_duration_and_arrival(situation):
     assert abs(ode_ok.mean() - sur_ok.mean()) <= bound, (ode_ok.mean(), sur_ok.mean())
 
 
+def _arriving_surrogate(monkeypatch, base: dict):
+    """``base`` under the cell-move surrogate with a fixed start heading and a calibration
+    whose every move arrives in 1 s, tests played one episode at a time: a cell move is
+    then a lattice step (until two robots meet mid-move)."""
+    from minibots.motion import move_surrogate
+
+    cfg = from_dict({**base, "motion": {"model": "surrogate", "action": "cell",
+                                        "initial_heading": 0}})
+    doc = _calibration(cfg, 1.0)
+    monkeypatch.setattr(move_surrogate, "_load", lambda path: doc)
+    monkeypatch.setattr(lockstep, "EVAL_SLOTS", 1)
+    return cfg
+
+
 @pytest.mark.parametrize("algorithm", ["single", "double"])
 def test_training_under_cell_moves_learns_the_grid_s_tables_when_every_move_arrives(
         monkeypatch, algorithm):
@@ -506,17 +520,12 @@ def test_training_under_cell_moves_learns_the_grid_s_tables_when_every_move_arri
     same. It holds while no two robots meet mid-move: run 0 of a 1903-episode training
     parts from the grid in episode 1649, where two straight moves between points 5.1 cm
     apart pass 5.0 cm apart halfway (collision_in_move, as the robot would)."""
-    from minibots.motion import move_surrogate
     from minibots.training import train
 
     base = {"scenario": "a", "algorithm": algorithm, "eval": {"episodes": 10},
             "train": {"episodes": 300, "runs": 2, "parallel_episodes": 1, "seed": 3}}
     grid = train(from_dict(base))
-    cfg = from_dict({**base, "motion": {"model": "surrogate", "action": "cell",
-                                        "initial_heading": 0}})
-    doc = _calibration(cfg, 1.0)
-    monkeypatch.setattr(move_surrogate, "_load", lambda path: doc)
-    monkeypatch.setattr(lockstep, "EVAL_SLOTS", 1)
+    cfg = _arriving_surrogate(monkeypatch, base)
     moved = train(cfg)
     assert np.count_nonzero(grid.q) > 1000
     np.testing.assert_array_equal(moved.q, grid.q)
@@ -534,7 +543,6 @@ def test_a_test_under_cell_moves_that_all_arrive_tallies_what_the_grid_s_test_do
     scenario a tested on the same episodes (one at a time), every cell move arriving and
     none meeting another robot on the way, gives the grid's rows exactly, the metric
     readings (robots at their goal, joint steps, every robot's moves) included."""
-    from minibots.motion import move_surrogate
     from minibots.training import train
     from minibots.training.grid import evaluate_tables
     from minibots.world import build_rules, build_world_for
@@ -542,11 +550,7 @@ def test_a_test_under_cell_moves_that_all_arrive_tallies_what_the_grid_s_test_do
     base = {"scenario": "a", "eval": {"episodes": 10, "curve_points": 0},
             "train": {"episodes": 20000, "runs": 2, "seed": 3, "epsilon": {"every": 40}}}
     grid = train(from_dict(base))
-    cfg = from_dict({**base, "motion": {"model": "surrogate", "action": "cell",
-                                        "initial_heading": 0}})
-    doc = _calibration(cfg, 1.0)
-    monkeypatch.setattr(move_surrogate, "_load", lambda path: doc)
-    monkeypatch.setattr(lockstep, "EVAL_SLOTS", 1)
+    cfg = _arriving_surrogate(monkeypatch, base)
     rng = seeding.states(9, 2, seeding.TEST)
     want = evaluate_tables(grid.q, build_world_for(cfg), build_rules(cfg), 200, rng.copy())
     got = lockstep.evaluate_motion(grid.q, cfg, "surrogate", 200, rng.copy(), 0)
