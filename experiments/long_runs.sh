@@ -6,12 +6,14 @@
 #   nohup nice -n 19 bash experiments/long_runs.sh > ../long.log 2>&1 &
 # and bring what finished into the main checkout with experiments/collect_long.sh ../long
 # (experiments/README.md, "The paper computation, over several sittings"):
-#   1. paper/readings   f reading by reading at the paper's budget   (about 5.5 CPU h)
-#   2. physics transfer  Table 2 under the dynamics, ode 20 episodes per run, and the
+#   1. paper/readings   f reading by reading at the paper's budget   (about 3 CPU h left
+#                        on 2026-12-24)
+#   2. metric readings   Table 2's 240 runs trained again, one at a time (about 2 CPU h)
+#   3. scaling           the ring family, 1-8 robots                   (about 7.5 CPU h)
+#   4. physics transfer  Table 2 under the dynamics, ode 20 episodes per run, and the
 #                        policies of b, d, f trained on under the surrogate (about 21 CPU h:
 #                        f's 10,000,000 episodes take about 25 CPU min per run)
-#   3. metric readings   Table 2's single-Q runs trained again        (about 1 CPU h)
-#   4. scaling           the ring family, 1-8 robots                   (about 7.5 CPU h)
+# They run cheapest first, so that each finished stage completes what reads it.
 # STAGES="2 3" runs only those.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -36,16 +38,16 @@ if wants 1; then
     --profile paper --workers 2)
 fi
 if wants 2; then
-  stage 2 "Table 2 under the dynamics (experiments/physics_transfer.py)"
-  "$PY" experiments/physics_transfer.py c a b d e f --ode-episodes 20 --workers 2
+  stage 2 "metric readings of Table 2's runs (experiments/metric_readings.py)"
+  "$PY" experiments/metric_readings.py --workers 2
 fi
 if wants 3; then
-  stage 3 "metric readings of the single-Q runs (experiments/metric_readings.py)"
-  "$PY" experiments/metric_readings.py algorithm=single --workers 2
-fi
-if wants 4; then
-  stage 4 "scaling (experiments/scaling.yaml)"
+  stage 3 "scaling (experiments/scaling.yaml)"
   mb sweep --config experiments/scaling.yaml --out experiments/results/scaling \
     --profile paper --workers 2
+fi
+if wants 4; then
+  stage 4 "Table 2 under the dynamics (experiments/physics_transfer.py)"
+  "$PY" experiments/physics_transfer.py c a b d e f --ode-episodes 20 --workers 2
 fi
 echo "== $(date -u +%Y-%m-%dT%H:%M:%SZ) done"
