@@ -3,7 +3,8 @@
 # then regenerate the tables that read it:
 #   bash experiments/collect_long.sh ../long
 # The sweeps' runs go through collect_paper.py (copied, re-hashed, cells assembled: the
-# readings from long_runs.sh's worktree of their commit, beside SOURCE); the
+# readings from long_runs.sh's worktree of their commit, beside SOURCE; Table 2's a-e in the
+# best f reading once its sweep file is written from them, as long_runs.sh does); the
 # run files physics_transfer.py and metric_readings.py wrote in SOURCE since it was made
 # (newer than its checkout of this script) are copied over. Review, then commit.
 set -euo pipefail
@@ -11,12 +12,18 @@ src=$(cd "${1:?usage: collect_long.sh SOURCE}" && pwd)
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-.venv/bin/python}
 readings=$(sed -n 's/^READINGS_COMMIT=//p' experiments/long_runs.sh)
-for where in "$(dirname "$src")/readings-$readings:paper/readings" "$src:scaling"; do
-  dir=${where%%:*} sweep=${where##*:}
-  if [ -d "$dir/experiments/results/$sweep/cells" ]; then
-    "$PY" experiments/collect_paper.py "$dir" "$sweep"
+collect() {   # collect DIR SWEEP: the sweep's finished runs in DIR, if it has any
+  if [ -d "$1/experiments/results/$2/cells" ]; then
+    "$PY" experiments/collect_paper.py "$1" "$2"
   fi
-done
+}
+collect "$(dirname "$src")/readings-$readings" paper/readings
+# the sweep file of the best f reading, written here as long_runs.sh wrote it there
+if [ -f "$src/experiments/table2_best_reading.yaml" ]; then
+  "$PY" experiments/readings_paper_table.py --best-sweep
+  collect "$src" paper/best_reading
+fi
+collect "$src" scaling
 copied=0
 while IFS= read -r f; do
   mkdir -p "$(dirname "$f")"

@@ -35,7 +35,8 @@ RESULTS = Path("experiments") / "results"
 # Results directory (under experiments/results) -> the sweep file that writes it.
 SWEEPS = {"paper/table2": "table2", "paper/fig5_single": "fig5_single",
           "paper/table2_unparked": "table2_unparked", "paper/fig7_kc": "fig7_kc",
-          "paper/readings": "readings_paper", "scaling": "scaling"}
+          "paper/readings": "readings_paper", "paper/best_reading": "table2_best_reading",
+          "scaling": "scaling"}
 
 
 def copy_runs(source: Path, target: Path) -> int:

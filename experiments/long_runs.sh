@@ -8,12 +8,14 @@
 # (experiments/README.md, "The paper computation, over several sittings"):
 #   1. paper/readings   f reading by reading at the paper's budget   (about 3 CPU h left
 #                        on 2026-12-24)
-#   2. metric readings   Table 2's 240 runs trained again, one at a time (about 2 CPU h)
-#   3. scaling           the ring family, 1-8 robots                   (about 7.5 CPU h)
-#   4. physics transfer  Table 2 under the dynamics, ode 20 episodes per run, and the
+#   2. best reading      Table 2's a-e in the f reading nearest the paper, once every
+#                        reading is complete (about 1 CPU h)
+#   3. metric readings   Table 2's 240 runs trained again, one at a time (about 2 CPU h)
+#   4. scaling           the ring family, 1-8 robots                   (about 7.5 CPU h)
+#   5. physics transfer  Table 2 under the dynamics, ode 20 episodes per run, and the
 #                        policies of b, d, f trained on under the surrogate (about 21 CPU h:
 #                        f's 10,000,000 episodes take about 25 CPU min per run)
-# They run cheapest first, so that each finished stage completes what reads it.
+# They run cheapest first, so that each finished stage completes the results that read it.
 # STAGES="2 3" runs only those.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -21,15 +23,15 @@ PY=${PYTHON:-$(cd ../main && pwd)/.venv/bin/python}
 export PYTHONPATH=$PWD   # this checkout's code, whatever the venv has installed
 mb() { "$PY" -c 'from minibots.cli import app; app()' "$@"; }
 stage() { echo "== $(date -u +%Y-%m-%dT%H:%M:%SZ) stage $1: $2 ($(git rev-parse --short HEAD))"; }
-wants() { [[ " ${STAGES:-1 2 3 4} " == *" $1 "* ]]; }
+wants() { [[ " ${STAGES:-1 2 3 4 5} " == *" $1 "* ]]; }
 READINGS_COMMIT=f51e577
+wt=$(cd .. && pwd)/readings-$READINGS_COMMIT   # the readings' worktree
 
 if wants 1; then
   # Every run of the readings comes from one kernel version, that of the commit the
   # computation started from (READINGS_COMMIT), in a worktree of its own beside this one;
   # the runs committed since are copied in first, so it resumes where it stopped.
   stage 1 "f readings (experiments/readings_paper.yaml, at $READINGS_COMMIT)"
-  wt=$(cd .. && pwd)/readings-$READINGS_COMMIT
   [ -d "$wt" ] || git worktree add --detach "$wt" "$READINGS_COMMIT"
   mkdir -p "$wt/experiments/results/paper/readings"
   cp -rn experiments/results/paper/readings/. "$wt/experiments/results/paper/readings/"
@@ -38,16 +40,26 @@ if wants 1; then
     --profile paper --workers 2)
 fi
 if wants 2; then
-  stage 2 "metric readings of Table 2's runs (experiments/metric_readings.py)"
-  "$PY" experiments/metric_readings.py --workers 2
+  # the readings' runs into this checkout, where the best reading is chosen from them
+  stage 2 "Table 2's a-e in the best f reading (experiments/readings_paper_table.py --best-sweep)"
+  mkdir -p experiments/results/paper/readings/cells
+  cp -rn "$wt/experiments/results/paper/readings/cells/." experiments/results/paper/readings/cells/
+  if "$PY" experiments/readings_paper_table.py --best-sweep; then
+    mb sweep --config experiments/table2_best_reading.yaml \
+      --out experiments/results/paper/best_reading --profile paper --workers 2
+  fi
 fi
 if wants 3; then
-  stage 3 "scaling (experiments/scaling.yaml)"
+  stage 3 "metric readings of Table 2's runs (experiments/metric_readings.py)"
+  "$PY" experiments/metric_readings.py --workers 2
+fi
+if wants 4; then
+  stage 4 "scaling (experiments/scaling.yaml)"
   mb sweep --config experiments/scaling.yaml --out experiments/results/scaling \
     --profile paper --workers 2
 fi
-if wants 4; then
-  stage 4 "Table 2 under the dynamics (experiments/physics_transfer.py)"
+if wants 5; then
+  stage 5 "Table 2 under the dynamics (experiments/physics_transfer.py)"
   "$PY" experiments/physics_transfer.py c a b d e f --ode-episodes 20 --workers 2
 fi
 echo "== $(date -u +%Y-%m-%dT%H:%M:%SZ) done"

@@ -2,15 +2,20 @@
 Table 2 cells, from the committed compact results alone.
 
     python experiments/readings_paper_table.py [--readme]
+    python experiments/readings_paper_table.py --best-sweep
 
-Writes experiments/results/paper/readings.md (with --readme also the README's block
-between its markers). The readings: Table 2's f cells (defaults, and parked robots ignored:
+Writes experiments/results/paper/readings.md (with --readme also the README's blocks
+between their markers). The readings: Table 2's f cells (defaults, and parked robots ignored:
 table2_unparked), then every cell of experiments/results/paper/readings (readings_paper.yaml).
 Each is shown in the paper's metrics (no failure %, path in moves) beside the paper's f
 numbers, with the strict success and the failures that make the gap. The metric readings
 (experiments/results/paper/metric_readings, from metric_readings.py) count success per robot
 and the path as joint steps or over every robot of every episode; for each, the distance to
-the paper over the 12 cells.
+the paper over the 12 cells. The best reading is the one whose worse f cell is nearest the
+paper in units of the target, 1 point of no failure and 5 % of path; once every reading
+is complete, --best-sweep writes experiments/table2_best_reading.yaml, Table 2's a-e in
+that reading (results in experiments/results/paper/best_reading), and readings.md and the
+README compare it with the defaults over all 12 cells.
 """
 
 from __future__ import annotations
@@ -28,8 +33,11 @@ HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results" / "paper"
 OUT = RESULTS / "readings.md"
 README = HERE.parent / "README.md"
-BEGIN, END = ("<!-- readings-paper (experiments/readings_paper_table.py) -->\n",
-              "<!-- /readings-paper -->")
+BLOCKS = {"readings-paper": "<!-- readings-paper (experiments/readings_paper_table.py) -->\n",
+          "best-reading": "<!-- best-reading (experiments/readings_paper_table.py) -->\n"}
+BEST_SWEEP = HERE / "table2_best_reading.yaml"
+BEST_CELLS = RESULTS / "best_reading" / "cells"
+TARGET = (1.0, 5.0)   # within 1 point of no failure and 5 % of path: "close to the paper"
 RUNS = {"double": 10, "single": 20}     # runs per reading cell (readings_paper.yaml)
 LABELS = {"double": "Double Q", "single": "Single Q"}
 # metric reading -> (success key, path key): the paper's metrics and the alternatives
@@ -57,26 +65,62 @@ def mean(rows: list[dict], key: str, scale: float = 1.0) -> float:
     return float(np.mean(values)) if values else float("nan")
 
 
-def reading_name(cell: Path) -> tuple[str, str]:
-    """(reading, algorithm) of a readings cell, from its id."""
-    parts = cell.name.split(",")
-    algorithm = next(p for p in parts if p.startswith("algorithm=")).split("=")[1]
-    reading = ", ".join(p.replace("=", ": ") for p in parts if not p.startswith("algorithm="))
-    return reading, algorithm
+def reading_name(cell: Path) -> tuple[str, str, dict]:
+    """(reading, algorithm, config keys) of a readings cell, from its id."""
+    parts = [p.split("=", 1) for p in cell.name.split(",")]
+    algorithm = next(v for k, v in parts if k == "algorithm")
+    keys = {k: yaml.safe_load(v) for k, v in parts if k != "algorithm"}
+    reading = ", ".join(f"{k}: {v}" for k, v in parts if k != "algorithm")
+    return reading, algorithm, keys
 
 
-def reading_cells() -> list[tuple[str, str, Path]]:
-    cells = [("defaults (Table 2)", a, RESULTS / "table2" / "cells" /
+def reading_cells() -> list[tuple[str, str, dict, Path]]:
+    """(reading, algorithm, config keys, runs directory) of every f reading cell."""
+    cells = [("defaults (Table 2)", a, {}, RESULTS / "table2" / "cells" /
               f"algorithm={a},scenario=f" / "runs") for a in RUNS]
     cells += [("env.parked_obstacles: false (Table 2, unparked)", a,
+               {"env.parked_obstacles": False},
                RESULTS / "table2_unparked" / "cells" / f"algorithm={a},scenario=f" / "runs")
               for a in RUNS]
     root = RESULTS / "readings" / "cells"
     if root.is_dir():
         for cell in sorted(root.iterdir()):
-            reading, algorithm = reading_name(cell)
-            cells.append((reading, algorithm, cell / "runs"))
+            reading, algorithm, keys = reading_name(cell)
+            cells.append((reading, algorithm, keys, cell / "runs"))
     return cells
+
+
+def wanted_runs(reading: str, algorithm: str) -> int:
+    return 20 if "Table 2" in reading else RUNS[algorithm]
+
+
+def distance(rows: list[dict], scenario: str, algorithm: str) -> tuple[float, float]:
+    """(points of no failure, % of path) from the paper's cell, in the paper's metrics."""
+    p_ok, p_path = paper(scenario, algorithm)
+    ok, path = mean(rows, "no_failure_rate", 100), mean(rows, "path_steps")
+    return ok - p_ok, 100 * (path - p_path) / p_path
+
+
+def worst_distance(distances: list[tuple[float, float]]) -> float:
+    """The largest distance over cells and both metrics, in units of TARGET (<= 1: every
+    cell within 1 point and 5 % of the paper)."""
+    return max(max(abs(points) / TARGET[0], abs(percent) / TARGET[1])
+               for points, percent in distances)
+
+
+def best_reading() -> tuple[str, dict, dict[str, list[dict]], float] | None:
+    """(reading, config keys, f's final tests by algorithm, worst distance) of the reading
+    nearest the paper on f; None while some reading lacks runs."""
+    readings: dict[str, tuple[dict, dict[str, list[dict]]]] = {}
+    for reading, algorithm, keys, runs_dir in reading_cells():
+        rows = tests(runs_dir)
+        if len(rows) < wanted_runs(reading, algorithm):
+            return None
+        readings.setdefault(reading, (keys, {}))[1][algorithm] = rows
+    scored = {reading: worst_distance([distance(rows[a], "f", a) for a in RUNS])
+              for reading, (_, rows) in readings.items()}
+    reading = min(scored, key=scored.get)
+    return reading, readings[reading][0], readings[reading][1], scored[reading]
 
 
 def readings_table(only_done: bool = False) -> str:
@@ -84,19 +128,19 @@ def readings_table(only_done: bool = False) -> str:
     lines = ["| reading | algorithm | runs | no failure (%) | path (moves) | distance to the "
              "paper: points / % | success (%) | step limit (%) | collision (%) |",
              "|---|---|---|---|---|---|---|---|---|"]
-    for reading, algorithm, runs_dir in reading_cells():
+    for reading, algorithm, _, runs_dir in reading_cells():
         rows = tests(runs_dir)
-        want = 20 if "Table 2" in reading else RUNS[algorithm]
+        want = wanted_runs(reading, algorithm)
         if not rows:
             if not only_done:
                 lines.append(f"| {reading} | {LABELS[algorithm]} | 0 of {want} | | | | | | |")
             continue
         ok, path = mean(rows, "no_failure_rate", 100), mean(rows, "path_steps")
-        p_ok, p_path = paper("f", algorithm)
+        points, percent = distance(rows, "f", algorithm)
         count = str(len(rows)) if len(rows) >= want else f"**{len(rows)} of {want}**"
         lines.append(
             f"| {reading} | {LABELS[algorithm]} | {count} | {ok:.1f} | {path:.2f} | "
-            f"{ok - p_ok:+.1f} / {100 * (path - p_path) / p_path:+.1f} % | "
+            f"{points:+.1f} / {percent:+.1f} % | "
             f"{mean(rows, 'success_rate', 100):.1f} | {mean(rows, 'step_limit_rate', 100):.1f} | "
             f"{mean(rows, 'collision_rate', 100):.1f} |")
     return "\n".join(lines) + "\n"
@@ -134,6 +178,71 @@ def metric_table() -> str:
     return "\n".join(lines) + "\n"
 
 
+def best_table() -> str:
+    """Table 2's 12 cells in the defaults and in the best reading, each with its distance
+    to the paper, and the mean absolute distances over the cells."""
+    best = best_reading()
+    if best is None:
+        return "(not yet: some f reading still lacks runs)\n"
+    reading, keys, f_rows, score = best
+    lines = [f"Best reading on f: **{reading or 'the defaults'}** (worse f cell "
+             f"{score:.2f} x the target of 1 point and 5 %).", "",
+             "| cell | paper | defaults | distance | best reading | distance |",
+             "|---|---|---|---|---|---|"]
+    far = {"defaults": [], "best": []}
+    for scenario in PAPER:
+        for algorithm in RUNS:
+            cell = f"algorithm={algorithm},scenario={scenario}"
+            default = tests(RESULTS / "table2" / "cells" / cell / "runs")
+            rows = (f_rows[algorithm] if scenario == "f" else default if not keys
+                    else tests(BEST_CELLS / cell / "runs"))
+            p_ok, p_path = paper(scenario, algorithm)
+            line = [f"{scenario} {LABELS[algorithm]}", f"{p_ok:.2f} / {p_path:.2f}"]
+            want = {"defaults": 20, "best": len(f_rows[algorithm]) if scenario == "f" else 20}
+            for name, got in (("defaults", default), ("best", rows)):
+                if len(got) < want[name]:
+                    line += [f"{len(got)} of {want[name]} runs", ""]
+                    continue
+                points, percent = distance(got, scenario, algorithm)
+                far[name].append((abs(points), abs(percent)))
+                line += [f"{mean(got, 'no_failure_rate', 100):.2f} / "
+                         f"{mean(got, 'path_steps'):.2f}", f"{points:+.2f} / {percent:+.1f} %"]
+            lines.append("| " + " | ".join(line) + " |")
+    summary = ["mean absolute distance (cells)", ""]
+    for name in far:
+        values = np.array(far[name]).reshape(-1, 2)
+        summary += ["", f"{values[:, 0].mean():.2f} / {values[:, 1].mean():.1f} % "
+                        f"({len(values)})" if len(values) else "-"]
+    lines.append("| " + " | ".join(summary) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_best_sweep() -> None:
+    """experiments/table2_best_reading.yaml: Table 2's a-e in the best f reading."""
+    best = best_reading()
+    if best is None:
+        raise SystemExit("some f reading still lacks runs: no best reading yet")
+    reading, keys, _, score = best
+    if not keys:
+        raise SystemExit("the defaults are the best reading: Table 2 is its a-e already")
+    table2 = yaml.safe_load((HERE / "table2.yaml").read_text())
+    sweep = {"base": table2["base"], "set": keys, "cells": table2["cells"],
+             "grid": {"scenario": [s for s in PAPER if s != "f"]},
+             "profiles": table2["profiles"]}
+    text = (f"# Table 2's scenarios a-e in the f reading nearest the paper:\n"
+            f"#   {reading} (worse f cell {score:.2f} x the target of 1 point and 5 %)\n"
+            f"# written from the f readings by\n"
+            f"#   python experiments/readings_paper_table.py --best-sweep\n"
+            f"#   minibots sweep --config experiments/table2_best_reading.yaml \\\n"
+            f"#       --out experiments/results/paper/best_reading --profile paper\n"
+            + yaml.safe_dump(sweep, sort_keys=False, default_flow_style=None, width=88))
+    if BEST_SWEEP.exists() and BEST_SWEEP.read_text() != text:
+        raise SystemExit(f"{BEST_SWEEP} exists for another reading; remove it to write "
+                         f"the one for {reading}")
+    BEST_SWEEP.write_text(text)
+    print(f"wrote {BEST_SWEEP}: {reading}")
+
+
 def document() -> str:
     config = yaml.safe_load((HERE / "readings_paper.yaml").read_text())
     profile = config["profiles"]["paper"]["set"]
@@ -145,17 +254,26 @@ def document() -> str:
             f"Q 96.97 % / 33.71 (no failure, path).\n\n## The readings\n\n"
             f"{readings_table()}\n## The metric readings (all 12 cells of Table 2)\n\n"
             f"Success / path of f's cells under each way of counting, and the mean absolute "
-            f"distance to the paper's 12 cells.\n\n{metric_table()}")
+            f"distance to the paper's 12 cells.\n\n{metric_table()}\n"
+            f"## The best reading on all 12 cells\n\nNo failure (%) / path (moves), means over "
+            f"runs, and the distance to the paper in points / %.\n\n{best_table()}")
+
+
+def replace_block(doc: str, name: str, body: str) -> str:
+    """The README's text with the block between ``name``'s markers replaced by ``body``."""
+    begin, end = BLOCKS[name], f"<!-- /{name} -->"
+    head, rest = doc.split(begin)
+    return head + begin + body + end + rest.split(end, 1)[1]
 
 
 def main(args: list[str]) -> None:
-    text = document()
-    OUT.write_text(text)
+    if "--best-sweep" in args:
+        write_best_sweep()
+        return
+    OUT.write_text(document())
     if "--readme" in args:
-        doc = README.read_text()
-        head, rest = doc.split(BEGIN)
-        README.write_text(head + BEGIN + readings_table(only_done=True) + END
-                          + rest.split(END, 1)[1])
+        doc = replace_block(README.read_text(), "readings-paper", readings_table(only_done=True))
+        README.write_text(replace_block(doc, "best-reading", best_table()))
     print(f"wrote {OUT}")
 
 
