@@ -176,6 +176,40 @@ def test_the_surrogate_s_path_meets_the_zone_only_under_nearest_point(zone_check
         assert sorted(sides) == [False, True]
 
 
+def test_the_surrogate_s_pair_test_rules_out_no_pair_that_meets_mid_move():
+    """move_slot skips the contact solve of a pair whose segments' boxes are more than a
+    body apart (_apart). Random pairs of drawn moves near each other, one or both moving:
+    every pair a fine time sampling (the obvious twin) finds within a body of each other
+    is neither ruled out nor missed by the closed-form solve, and a pair ruled out keeps
+    apart at every sample."""
+    from minibots.kernels.motion.move_surrogate import _apart, _pair_contact
+
+    rng = np.random.default_rng(7)
+    d2, t_end, met, ruled_out = 25.0, 60.0, 0, 0
+    for _ in range(3000):
+        sx, sy = rng.integers(0, 10, 2).astype(float), rng.integers(0, 10, 2).astype(float)
+        ux, uy = rng.integers(-1, 2, 2).astype(float), rng.integers(-1, 2, 2).astype(float)
+        moves = np.array([True, rng.random() < 0.7])
+        dur = rng.uniform(7.0, 56.0, 2)
+        dep = dur * rng.uniform(0.0, 0.5, 2)
+        prog = np.where(rng.random(2) < 0.9, 1.0, rng.uniform(0.2, 1.0, 2))
+        t = np.linspace(0.0, t_end, 6001)
+        xy = []
+        for i in range(2):
+            phase = np.clip((t - dep[i]) / (dur[i] - dep[i]), 0.0, 1.0) * prog[i] * moves[i]
+            xy.append((sx[i] + ux[i] * phase, sy[i] + uy[i] * phase))
+        closest = ((xy[0][0] - xy[1][0]) ** 2 + (xy[0][1] - xy[1][1]) ** 2).min()
+        apart = _apart(sx, sy, ux, uy, prog, moves, 0, 1, d2)
+        contact = _pair_contact(sx, sy, ux, uy, dep, dur, prog, moves, 0, 1, d2, t_end)
+        if closest < d2 - 1e-3:
+            met += 1
+            assert not apart and contact < math.inf
+        if apart:
+            ruled_out += 1
+            assert closest > d2
+    assert met > 300 and ruled_out > 300
+
+
 def _in_paper_zone(x, y):
     return 12 <= x <= 18 and 12 <= y <= 18
 

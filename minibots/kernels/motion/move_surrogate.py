@@ -61,6 +61,27 @@ def _first_contact(rx, ry, wx, wy, d2, span):
 
 
 @njit(**INLINE_JIT)
+def _span(s, u, prog, moves):
+    """The interval a coordinate covers during a move (a point if the robot stays)."""
+    e = s + u * prog if moves else s
+    return min(s, e), max(s, e)
+
+
+@njit(**INLINE_JIT)
+def _apart(sx, sy, ux, uy, prog, moves, i, j, d2):
+    """Whether robots i and j stay further apart than sqrt(d2) throughout: the boxes of
+    their segments are (with a margin above rounding, so that every pair it does not rule
+    out is solved as before)."""
+    lo_i, hi_i = _span(sx[i], ux[i], prog[i], moves[i])
+    lo_j, hi_j = _span(sx[j], ux[j], prog[j], moves[j])
+    gx = max(0.0, lo_j - hi_i, lo_i - hi_j)
+    lo_i, hi_i = _span(sy[i], uy[i], prog[i], moves[i])
+    lo_j, hi_j = _span(sy[j], uy[j], prog[j], moves[j])
+    gy = max(0.0, lo_j - hi_i, lo_i - hi_j)
+    return gx * gx + gy * gy > d2 + 1e-6
+
+
+@njit(**INLINE_JIT)
 def _pair_contact(sx, sy, ux, uy, dep, dur, prog, moves, i, j, d2, t_end):
     """First time robots i and j (segments s + u phase(t)) are within sqrt(d2), or inf."""
     cuts = np.empty(6)
@@ -195,6 +216,8 @@ def move_slot(world, rules, geo, s, moving, table, rng, last, psi, r, p, sx, sy,
         for j in range(i + 1, n):
             if not (moves[i] or moves[j]) or not _counts(s.parked[r, p], i, j,
                                                           rules.parked_obstacles):
+                continue
+            if _apart(sx, sy, ux, uy, prog, moves, i, j, float(rules.collision_d2)):
                 continue
             t = _pair_contact(sx, sy, ux, uy, dep, dur, prog, moves, i, j,
                               float(rules.collision_d2), t_end)
