@@ -28,6 +28,7 @@ import numpy as np
 import yaml
 
 from paper_table import PAPER
+from shortest_paths import table as shortest_table
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results" / "paper"
@@ -243,6 +244,14 @@ def write_best_sweep() -> None:
     print(f"wrote {BEST_SWEEP}: {reading}")
 
 
+def paths() -> dict[tuple[str, str], float]:
+    """Table 2's mean path in moves per (scenario, algorithm), defaults."""
+    return {(scenario, algorithm): mean(tests(RESULTS / "table2" / "cells" /
+                                              f"algorithm={algorithm},scenario={scenario}" /
+                                              "runs"), "path_steps")
+            for scenario in PAPER for algorithm in RUNS}
+
+
 def document() -> str:
     config = yaml.safe_load((HERE / "readings_paper.yaml").read_text())
     profile = config["profiles"]["paper"]["set"]
@@ -256,7 +265,11 @@ def document() -> str:
             f"Success / path of f's cells under each way of counting, and the mean absolute "
             f"distance to the paper's 12 cells.\n\n{metric_table()}\n"
             f"## The best reading on all 12 cells\n\nNo failure (%) / path (moves), means over "
-            f"runs, and the distance to the paper in points / %.\n\n{best_table()}")
+            f"runs, and the distance to the paper in points / %.\n\n{best_table()}\n"
+            f"## Table 2's paths against a lone robot's shortest path\n\nThe fewest moves "
+            f"from start to goal of a robot alone on the board (around the zone and the "
+            f"other goals; experiments/shortest_paths.py), a lower bound, beside the paper's "
+            f"and minibots' (defaults) mean path in moves.\n\n{shortest_table(paths(), paper)}")
 
 
 def replace_block(doc: str, name: str, body: str) -> str:
