@@ -11,7 +11,9 @@ OUT/<cell>/run-<r>.json. A run that experiments/physics_transfer.py has retraine
 the metric readings exist (its grid row carries them, equal to the committed test) is
 taken from there instead of trained again. Runs whose file exists are skipped, so the
 computation resumes from the committed files. CELL_FILTER (e.g. ``algorithm=single``)
-keeps the cells whose name contains every filter.
+keeps the cells whose name contains every filter. A retrained double-Q run also leaves its
+Q tables beside its file (run-<r>.tables.npy, never committed), from which
+physics_transfer.py in the same checkout tests the run instead of training it again.
 """
 
 from __future__ import annotations
@@ -35,6 +37,11 @@ def result_path(out: Path, cell: str, run: int) -> Path:
     return out / cell / f"run-{run:03d}.json"
 
 
+def tables_path(out: Path, cell: str, run: int) -> Path:
+    """Where a retrained double-Q run's Q tables stay on this machine (git ignores them)."""
+    return out / cell / f"run-{run:03d}.tables.npy"
+
+
 def committed(cell: str, run: int) -> dict:
     return json.loads((TABLE2 / cell / "runs" / f"run-{run:03d}.json").read_text())
 
@@ -56,11 +63,16 @@ def from_transfer(cell: str, run: int) -> dict | None:
             "git_revision": doc["git_revision"], "kernels": doc["kernels"], "test": grid}
 
 
-def retrain(cell: str, run: int) -> dict:
-    """Train run ``run`` of the cell again; its document (fails unless bit for bit)."""
+def retrain(cell: str, run: int, out: Path = OUT) -> dict:
+    """Train run ``run`` of the cell again; its document (fails unless bit for bit). A
+    double-Q run's tables are kept in tables_path."""
+    import io
+
     import numba
+    import numpy as np
 
     from minibots import compact
+    from minibots.atomic import write_file
     from minibots.config import load_config
     from minibots.kernels import SOURCE_KEY
     from minibots.rundir import git_revision
@@ -76,6 +88,10 @@ def retrain(cell: str, run: int) -> dict:
     if not compact.same_test(test, want):
         raise RuntimeError(f"{cell} run {run}: the retrained final test differs from the "
                            f"committed one ({test} != {want})")
+    if "algorithm=double" in cell:
+        buffer = io.BytesIO()
+        np.save(buffer, result.q)
+        write_file(tables_path(out, cell, run), buffer.getvalue())
     return {"cell": cell, "run": run, "source": "retrained", "git_revision": git_revision(),
             "kernels": SOURCE_KEY, "train_seconds": seconds, "test": test}
 
@@ -101,7 +117,7 @@ def main(argv: list[str] | None = None) -> None:
           f"{args.workers} workers", flush=True)
     start = time.perf_counter()
     with ProcessPoolExecutor(args.workers, mp_context=get_context("spawn")) as pool:
-        futures = {pool.submit(retrain, c, r): (c, r) for c, r in todo}
+        futures = {pool.submit(retrain, c, r, args.out): (c, r) for c, r in todo}
         for k, future in enumerate(as_completed(futures), 1):
             cell, run = futures[future]
             try:

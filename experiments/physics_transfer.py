@@ -20,6 +20,10 @@ fails) and then tested greedily, on the test starts of its own stream:
                            under the surrogate (continue_on_surrogate), with its learning
                            curve, then tested under the surrogate and ode as above
 
+A run that metric_readings.py retrained in this checkout is not trained again: its tables
+(metric_readings.tables_path) and its final test, checked there to equal the committed
+one, are taken from there.
+
 Each finished run writes OUT/<scenario>/run-<r>.json (its rows, seeds, timings, commit);
 runs whose file exists (with at least --ode-episodes ode episodes) are skipped, so the
 computation resumes from the committed files on any machine. Tasks run on --workers
@@ -182,10 +186,14 @@ def transfer_run(scenario: str, run: int, ode_episodes: int, dynamics: bool) -> 
     config = load_config(cell(scenario) / "config.yaml")
     committed = json.loads((cell(scenario) / "runs" / f"run-{run:03d}.json").read_text())
     seconds = {}
-    t0 = time.perf_counter()
-    result = train(config, runs=[run])
-    seconds["train"] = time.perf_counter() - t0
-    grid = compact.documents(result)[0]["test"]
+    kept = retrained_tables(scenario, run, committed["test"])
+    if kept is None:
+        t0 = time.perf_counter()
+        result = train(config, runs=[run])
+        seconds["train"] = time.perf_counter() - t0
+        q, grid = result.q, compact.documents(result)[0]["test"]
+    else:
+        (q, grid), seconds["train_by_metric_readings"] = kept
     if not compact.same_test(grid, committed["test"]):
         raise RuntimeError(f"{scenario} run {run}: the retrained final test differs from "
                            f"the committed one ({grid} != {committed['test']})")
@@ -194,11 +202,11 @@ def transfer_run(scenario: str, run: int, ode_episodes: int, dynamics: bool) -> 
            "kernels": SOURCE_KEY, "train_seed": committed["train_seed"],
            "run_test_seed": committed["run_test_seed"], "grid_equals_committed": True,
            "grid": grid, "ode_dt_s": cell_robot(config).solver.dt_s}
-    doc |= run_tests(result.q, tests_of(config, ode_episodes), master, run, seconds)
+    doc |= run_tests(q, tests_of(config, ode_episodes), master, run, seconds)
     budget = DYNAMICS_EPISODES.get(scenario, 0) if dynamics else 0
     if budget:
         t0 = time.perf_counter()
-        more = continue_on_surrogate(result.q, config, run, budget)
+        more = continue_on_surrogate(q, config, run, budget)
         seconds["dynamics_train"] = time.perf_counter() - t0
         doc["dynamics"] = {
             "episodes": budget, "epsilon": DYNAMICS_EPSILON, "seed": DYNAMICS_SEED + run,
@@ -208,6 +216,23 @@ def transfer_run(scenario: str, run: int, ode_episodes: int, dynamics: bool) -> 
                         seconds, "dynamics_")}
     doc["seconds"] = seconds
     return doc
+
+
+def retrained_tables(scenario: str, run: int, want: dict):
+    """((q, final test), training seconds) of the run as metric_readings.py retrained it
+    in this checkout, if its tables are here and its test is the committed one; else None."""
+    from minibots.compact import same_test
+
+    from metric_readings import OUT as READINGS, result_path, tables_path
+
+    cell_name = cell(scenario).name
+    path, doc_path = tables_path(READINGS, cell_name, run), result_path(READINGS, cell_name, run)
+    if not (path.is_file() and doc_path.is_file()):
+        return None
+    doc = json.loads(doc_path.read_text())
+    if doc.get("source") != "retrained" or not same_test(doc["test"], want):
+        return None
+    return (np.load(path), doc["test"]), doc["train_seconds"]
 
 
 def pilot(scenario: str, run: int, episodes: int, points: int) -> dict:
