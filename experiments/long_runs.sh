@@ -13,7 +13,7 @@
 #   3. metric readings   Table 2's 240 runs trained again, one at a time (about 2 CPU h)
 #   4. scaling           the ring family, 1-8 robots                   (about 7.5 CPU h)
 #   5. physics transfer  Table 2 under the dynamics, ode 20 episodes per run, and the
-#                        policies of b, d, f trained on under the surrogate (about 13 CPU h
+#                        policies of b, d, f trained on under the surrogate (about 17 CPU h
 #                        when stage 3 ran in this checkout and left its tables: f's
 #                        10,000,000 episodes took 25 CPU min per run before the
 #                        surrogate's pair test, about 12 since)
