@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from minibots.report import plus_minus
+from readme_block import README, write_block
 
 PAPER = {  # scenario: (double success %, double path cm, single success %, single path cm)
     "a": (100, 10.09, 100, 10.09), "b": (100, 15.59, 99.97, 15.94),
@@ -41,8 +42,6 @@ def cell_text(runs_dir: Path, total: int = 20) -> str:
             f"{_over_runs([t['path_steps'] for t in test], digits=2)} moves ({count})")
 
 
-README = Path(__file__).resolve().parent.parent / "README.md"
-BEGIN, END = "<!-- paper-table2 (experiments/paper_table.py) -->\n", "<!-- /paper-table2 -->"
 
 
 def table(root: Path) -> str:
@@ -67,9 +66,7 @@ def main(args: list[str]) -> None:
     if not readme:
         print(text, end="")
         return
-    doc = README.read_text()
-    head, rest = doc.split(BEGIN)
-    README.write_text(head + BEGIN + text + END + rest.split(END, 1)[1])
+    write_block("paper-table2", text)
 
 
 if __name__ == "__main__":

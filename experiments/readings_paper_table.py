@@ -28,14 +28,12 @@ import numpy as np
 import yaml
 
 from paper_table import PAPER
+from readme_block import write_block
 from shortest_paths import table as shortest_table
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results" / "paper"
 OUT = RESULTS / "readings.md"
-README = HERE.parent / "README.md"
-BLOCKS = {"readings-paper": "<!-- readings-paper (experiments/readings_paper_table.py) -->\n",
-          "best-reading": "<!-- best-reading (experiments/readings_paper_table.py) -->\n"}
 BEST_SWEEP = HERE / "table2_best_reading.yaml"
 BEST_CELLS = RESULTS / "best_reading" / "cells"
 TARGET = (1.0, 5.0)   # within 1 point of no failure and 5 % of path: "close to the paper"
@@ -272,21 +270,14 @@ def document() -> str:
             f"and minibots' (defaults) mean path in moves.\n\n{shortest_table(paths(), paper)}")
 
 
-def replace_block(doc: str, name: str, body: str) -> str:
-    """The README's text with the block between ``name``'s markers replaced by ``body``."""
-    begin, end = BLOCKS[name], f"<!-- /{name} -->"
-    head, rest = doc.split(begin)
-    return head + begin + body + end + rest.split(end, 1)[1]
-
-
 def main(args: list[str]) -> None:
     if "--best-sweep" in args:
         write_best_sweep()
         return
     OUT.write_text(document())
     if "--readme" in args:
-        doc = replace_block(README.read_text(), "readings-paper", readings_table(only_done=True))
-        README.write_text(replace_block(doc, "best-reading", best_table()))
+        write_block("readings-paper", readings_table(only_done=True))
+        write_block("best-reading", best_table())
     print(f"wrote {OUT}")
 
 

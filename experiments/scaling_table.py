@@ -21,11 +21,10 @@ import numpy as np
 import yaml
 
 from paper_budget import settled_at
+from readme_block import write_block
 
 HERE = Path(__file__).resolve().parent
 SWEEP = HERE / "results" / "scaling"
-README = HERE.parent / "README.md"
-BEGIN, END = "<!-- scaling (experiments/results/scaling/scaling.md) -->\n", "<!-- /scaling -->"
 CAUSES = ("collision", "step_limit", "zone", "off_board", "other_goal")
 
 
@@ -124,9 +123,7 @@ def main(sweep: Path, readme: bool = False) -> None:
     figure(rows, sweep / "scaling.png")
     print(text, end="")
     if readme:
-        doc = README.read_text()
-        head, rest = doc.split(BEGIN)
-        README.write_text(head + BEGIN + text + END + rest.split(END, 1)[1])
+        write_block("scaling", text)
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ from minibots.rules import MOVE_CAUSES as MOVE_CAUSE_BITS
 from minibots.rules import REPORTED_CAUSES as CAUSES
 from minibots.table2 import aggregate, motion_aggregate
 from paper_budget import settled_at
+from readme_block import write_block
 
 HERE = Path(__file__).resolve().parent
 RUNS = HERE / "results" / "physics_transfer" / "runs"
@@ -206,15 +207,10 @@ def readme_table(summary: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-README = HERE.parent / "README.md"
-BEGIN, END = "<!-- transfer (experiments/results/physics_transfer/transfer.md) -->\n", \
-    "<!-- /transfer -->"
 
 
 def write_readme(summary: dict) -> None:
-    doc = README.read_text()
-    head, rest = doc.split(BEGIN)
-    README.write_text(head + BEGIN + readme_table(summary) + END + rest.split(END, 1)[1])
+    write_block("transfer", readme_table(summary))
 
 
 def main(runs_dir: Path, readme: bool = False) -> None:
