@@ -1,6 +1,6 @@
 """How long Table 2's paths would be if each robot were alone: the shortest lattice path.
 
-    python experiments/shortest_paths.py        (prints the table; readings.md carries it)
+    python experiments/shortest_paths.py   (the bound per scenario; readings.md has the table)
 
 For every robot of scenarios a-f, the fewest moves (the 8 grid actions) from its start to
 its goal around the zone and, under env.goal_obstacles (the default), the other robots'
@@ -21,6 +21,7 @@ import numpy as np
 
 from minibots.config import from_dict
 from minibots.kernels.grid import OTHER_GOAL, ZONE
+from minibots.rules import ACTION_DX, ACTION_DY
 from minibots.world import build_world_for
 
 SCENARIOS = "abcdef"
@@ -35,8 +36,8 @@ def lattice_distances(blocked: np.ndarray, goal: tuple[int, int]) -> np.ndarray:
     queue = deque([goal])
     while queue:
         x, y = queue.popleft()
-        for dx, dy in itertools.product((-1, 0, 1), repeat=2):
-            nx, ny = x + dx, y + dy
+        for dx, dy in zip(ACTION_DX, ACTION_DY):
+            nx, ny = x + int(dx), y + int(dy)
             if (0 <= nx < size and 0 <= ny < size and not blocked[nx, ny]
                     and dist[nx, ny] < 0):
                 dist[nx, ny] = dist[x, y] + 1
