@@ -250,7 +250,8 @@ def paths() -> dict[tuple[str, str], float]:
             for scenario in PAPER for algorithm in RUNS}
 
 
-def document() -> str:
+def document(best: str) -> str:
+    """readings.md, with ``best`` (best_table) as its best-reading section."""
     config = yaml.safe_load((HERE / "readings_paper.yaml").read_text())
     profile = config["profiles"]["paper"]["set"]
     return (f"# Scenario f at the paper's budget, reading by reading\n\n"
@@ -263,7 +264,7 @@ def document() -> str:
             f"Success / path of f's cells under each way of counting, and the mean absolute "
             f"distance to the paper's 12 cells.\n\n{metric_table()}\n"
             f"## The best reading on all 12 cells\n\nNo failure (%) / path (moves), means over "
-            f"runs, and the distance to the paper in points / %.\n\n{best_table()}\n"
+            f"runs, and the distance to the paper in points / %.\n\n{best}\n"
             f"## Table 2's paths against a lone robot's shortest path\n\nThe fewest moves "
             f"from start to goal of a robot alone on the board (around the zone and the "
             f"other goals; experiments/shortest_paths.py), a lower bound, beside the paper's "
@@ -274,10 +275,11 @@ def main(args: list[str]) -> None:
     if "--best-sweep" in args:
         write_best_sweep()
         return
-    OUT.write_text(document())
+    best = best_table()
+    OUT.write_text(document(best))
     if "--readme" in args:
         write_block("readings-paper", readings_table(only_done=True))
-        write_block("best-reading", best_table())
+        write_block("best-reading", best)
     print(f"wrote {OUT}")
 
 
