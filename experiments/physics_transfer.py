@@ -24,8 +24,9 @@ A run that metric_readings.py retrained in this checkout is not trained again: i
 (metric_readings.tables_path) and its final test, checked there to equal the committed
 one, are taken from there.
 
-Each finished run writes OUT/<scenario>/run-<r>.json (its rows, seeds, timings, commit);
-runs whose file exists (with at least --ode-episodes ode episodes) are skipped, so the
+A run writes OUT/<scenario>/run-<r>.json (its rows, seeds, timings, commit) when its grid
+policy's tests end and again when its dynamics stage ends; a part whose rows the file
+holds (the ode test with at least --ode-episodes episodes) is not done again, so the
 computation resumes from the committed files on any machine. Tasks run on --workers
 processes of one numba thread each (a run's results do not depend on it).
 `python experiments/transfer_table.py` tabulates the files.
@@ -50,6 +51,7 @@ PAPER = ROOT / "results" / "paper" / "table2" / "cells"
 OUT = ROOT / "results" / "physics_transfer" / "runs"
 SCENARIOS = ("c", "a", "b", "e", "d", "f")
 SURROGATE_EPISODES = 1000
+SURROGATE_TESTS = ("surrogate", "surrogate_nearest", "surrogate_synchronous")   # tests_of's
 ODE_PURPOSE = 7          # seeding purpose of a run's ode noise streams
 DYNAMICS_EPSILON = 0.05  # exploration while a grid policy goes on learning on the surrogate
 DYNAMICS_SEED = 1_000_000
@@ -96,17 +98,24 @@ def continue_on_surrogate(q, config, run: int, episodes: int, curve_points: int 
     return train(cfg, resume=state)
 
 
+def tests_done(doc: dict, ode_episodes: int, nearest: bool = True) -> bool:
+    """Whether a run's document (nearest) or its dynamics part (not nearest) has every
+    surrogate test of tests_of and an ode test of at least ode_episodes episodes."""
+    names = SURROGATE_TESTS if nearest else SURROGATE_TESTS[:1]
+    return (all(name in doc for name in names)
+            and doc.get("ode", {}).get("test_episodes", 0) >= ode_episodes)
+
+
 def done(path: Path, ode_episodes: int, dynamics: bool) -> bool:
-    """Whether a run's file exists with at least ode_episodes ode test episodes, every
-    surrogate test, and the dynamics stage if asked for (and planned for its scenario)."""
+    """Whether a run's file exists with every test of the grid policy (tests_done) and the
+    dynamics stage if asked for (and planned for its scenario)."""
     if not path.is_file():
         return False
     doc = json.loads(path.read_text())
-    if dynamics and doc["scenario"] in DYNAMICS_EPISODES and "dynamics" not in doc:
+    if (dynamics and doc["scenario"] in DYNAMICS_EPISODES
+            and not tests_done(doc.get("dynamics", {}), ode_episodes, nearest=False)):
         return False
-    if "surrogate_synchronous" not in doc:
-        return False
-    return doc.get("ode", {}).get("test_episodes", 0) >= ode_episodes
+    return tests_done(doc, ode_episodes)
 
 
 def synchronous_calibration(where: Path) -> Path:
@@ -169,23 +178,60 @@ def run_tests(q, tests: dict, master: int, run: int, seconds: dict, prefix: str 
     return rows
 
 
-def transfer_run(scenario: str, run: int, ode_episodes: int, dynamics: bool) -> dict:
+def transfer_run(scenario: str, run: int, ode_episodes: int, dynamics: bool,
+                 out: Path) -> dict:
     """Train run ``run`` of the scenario's cell again and test it on every model; with
     ``dynamics`` (and a budget for the scenario) continue it on the surrogate and test
-    that policy too."""
+    that policy too. Each of the two parts writes the run's file when it ends, and a part
+    the file already holds is not done again (a stop loses at most the part under way)."""
     import numba
 
-    from minibots import compact, seeding
+    from minibots import seeding
+    from minibots.atomic import write_file
+    from minibots.compact import clean
     from minibots.config import load_config
+
+    numba.set_num_threads(1)
+    config = load_config(cell(scenario) / "config.yaml")
+    master = seeding.final_test_seed(config)
+    path = result_path(out, scenario, run)
+    doc = json.loads(path.read_text()) if path.is_file() else {}
+    budget = DYNAMICS_EPISODES.get(scenario, 0) if dynamics else 0
+    q = None
+    if not tests_done(doc, ode_episodes):
+        seconds = {}
+        q, doc = grid_policy(config, scenario, run, seconds)
+        doc |= run_tests(q, tests_of(config, ode_episodes), master, run, seconds)
+        doc["seconds"] = seconds
+        write_file(path, json.dumps(doc, indent=1) + "\n")
+    if budget and not tests_done(doc.get("dynamics", {}), ode_episodes, nearest=False):
+        seconds = doc["seconds"]
+        if q is None:
+            q, _ = grid_policy(config, scenario, run, seconds)
+        t0 = time.perf_counter()
+        more = continue_on_surrogate(q, config, run, budget)
+        seconds["dynamics_train"] = time.perf_counter() - t0
+        doc["dynamics"] = {
+            "episodes": budget, "epsilon": DYNAMICS_EPSILON, "seed": DYNAMICS_SEED + run,
+            "robot_steps": more.robot_steps,
+            "curve": [clean(row) for row in more.curve],
+            **run_tests(more.q, tests_of(config, ode_episodes, nearest=False), master, run,
+                        seconds, "dynamics_")}
+        write_file(path, json.dumps(doc, indent=1) + "\n")
+    return doc
+
+
+def grid_policy(config, scenario: str, run: int, seconds: dict):
+    """(q, the run document's head) of the run's grid policy: metric_readings.py's tables
+    if this checkout has them (retrained_tables), else trained again; its final grid test
+    checked against the committed one. The training time goes into ``seconds``."""
+    from minibots import compact
     from minibots.kernels import SOURCE_KEY
     from minibots.motion.cell_solver import cell_robot
     from minibots.rundir import git_revision
     from minibots.training import train
 
-    numba.set_num_threads(1)
-    config = load_config(cell(scenario) / "config.yaml")
     committed = json.loads((cell(scenario) / "runs" / f"run-{run:03d}.json").read_text())
-    seconds = {}
     kept = retrained_tables(scenario, run, committed["test"])
     if kept is None:
         t0 = time.perf_counter()
@@ -197,25 +243,10 @@ def transfer_run(scenario: str, run: int, ode_episodes: int, dynamics: bool) -> 
     if not compact.same_test(grid, committed["test"]):
         raise RuntimeError(f"{scenario} run {run}: the retrained final test differs from "
                            f"the committed one ({grid} != {committed['test']})")
-    master = seeding.final_test_seed(config)
-    doc = {"scenario": scenario, "run": run, "git_revision": git_revision(),
-           "kernels": SOURCE_KEY, "train_seed": committed["train_seed"],
-           "run_test_seed": committed["run_test_seed"], "grid_equals_committed": True,
-           "grid": grid, "ode_dt_s": cell_robot(config).solver.dt_s}
-    doc |= run_tests(q, tests_of(config, ode_episodes), master, run, seconds)
-    budget = DYNAMICS_EPISODES.get(scenario, 0) if dynamics else 0
-    if budget:
-        t0 = time.perf_counter()
-        more = continue_on_surrogate(q, config, run, budget)
-        seconds["dynamics_train"] = time.perf_counter() - t0
-        doc["dynamics"] = {
-            "episodes": budget, "epsilon": DYNAMICS_EPSILON, "seed": DYNAMICS_SEED + run,
-            "robot_steps": more.robot_steps,
-            "curve": [compact.clean(row) for row in more.curve],
-            **run_tests(more.q, tests_of(config, ode_episodes, nearest=False), master, run,
-                        seconds, "dynamics_")}
-    doc["seconds"] = seconds
-    return doc
+    return q, {"scenario": scenario, "run": run, "git_revision": git_revision(),
+               "kernels": SOURCE_KEY, "train_seed": committed["train_seed"],
+               "run_test_seed": committed["run_test_seed"], "grid_equals_committed": True,
+               "grid": grid, "ode_dt_s": cell_robot(config).solver.dt_s}
 
 
 def retrained_tables(scenario: str, run: int, want: dict):
@@ -288,8 +319,8 @@ def main(argv: list[str] | None = None) -> None:
     print(f"{len(tasks)} runs to do on {args.workers} workers", flush=True)
     start = time.perf_counter()
     with ProcessPoolExecutor(args.workers, mp_context=get_context("spawn")) as pool:
-        futures = {pool.submit(transfer_run, s, r, args.ode_episodes, args.dynamics): (s, r)
-                   for s, r in tasks}
+        futures = {pool.submit(transfer_run, s, r, args.ode_episodes, args.dynamics,
+                               args.out): (s, r) for s, r in tasks}
         for k, future in enumerate(as_completed(futures), 1):
             s, r = futures[future]
             try:
@@ -297,7 +328,6 @@ def main(argv: list[str] | None = None) -> None:
             except Exception as exc:   # noqa: BLE001 - report the run and go on
                 print(f"[{k}/{len(tasks)}] {s} run {r} FAILED: {exc}", flush=True)
                 continue
-            write_file(result_path(args.out, s, r), json.dumps(doc, indent=1) + "\n")
             spent = " ".join(f"{k2} {v:.0f} s" for k2, v in doc["seconds"].items())
             rates = " ".join(f"{m} {doc[m]['success_rate']:.3f}" for m in
                              ("grid", "surrogate", "surrogate_nearest", "ode") if m in doc)
