@@ -114,13 +114,14 @@ def figure(rows: list[dict], out: Path) -> None:
 
 def main(sweep: Path, readme: bool = False) -> None:
     rows = rows_of(sweep)
-    text = table(rows)
+    text = table(rows) if rows else "(no cell finished yet)\n"
     (sweep / "scaling.md").write_text(
         "# Scaling: the ring family against the robot count and the board\n\n"
         "Written by `python experiments/scaling_table.py` from the compact results of "
         "`minibots sweep --config experiments/scaling.yaml --profile paper`; means over "
         "runs, path over successful episodes.\n\n" + text)
-    figure(rows, sweep / "scaling.png")
+    if rows:
+        figure(rows, sweep / "scaling.png")
     print(text, end="")
     if readme:
         write_block("scaling", text)

@@ -1,0 +1,73 @@
+"""experiments/scaling_table.py: a cell's row from hand-made compact results, and a sweep
+without finished runs."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+pytestmark = pytest.mark.unit
+
+EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
+CAUSES = ("collision", "step_limit", "zone", "off_board", "other_goal")
+
+
+@pytest.fixture
+def scaling_table(monkeypatch):
+    monkeypatch.syspath_prepend(str(EXPERIMENTS))
+    sys.modules.pop("scaling_table", None)
+    import scaling_table
+
+    return scaling_table
+
+
+def run_doc(success: float, curve: list[float], seconds: float) -> dict:
+    test = {"success_rate": success, "no_failure_rate": success + 0.01, "path_steps": 12.0,
+            "path_length_cm": 14.0, **{f"{c}_rate": 0.0 for c in CAUSES}}
+    test["collision_rate"] = 1.0 - success
+    return {"test": test, "episodes": 1000, "train_seconds": seconds, "robot_steps": 50_000,
+            "curve": [{"episode": 200 * (k + 1), "success_rate": s}
+                      for k, s in enumerate(curve)]}
+
+
+def make_cell(sweep: Path, robots: int, docs: list[dict]) -> None:
+    cell = sweep / "cells" / f"algorithm=double,scenario.robots={robots}"
+    (cell / "runs").mkdir(parents=True)
+    config = {"algorithm": "double",
+              "scenario": {"board_cm": 30, "goals": [[k, 0] for k in range(robots)]}}
+    (cell / "config.yaml").write_text(yaml.safe_dump(config))
+    for k, doc in enumerate(docs):
+        (cell / "runs" / f"run-{k:03d}.json").write_text(json.dumps(doc))
+
+
+def test_a_cell_s_row_is_its_runs_means(scaling_table, tmp_path):
+    make_cell(tmp_path, 6, [run_doc(0.9, [0.2, 0.85, 0.9, 0.9, 0.9], 10.0),
+                            run_doc(0.7, [0.1, 0.65, 0.7, 0.7, 0.7], 30.0)])
+    (row,) = scaling_table.rows_of(tmp_path)
+    assert row["robots"] == 6 and row["runs"] == 2 and row["budget"] == 1000
+    assert row["success"] == pytest.approx(80.0)
+    assert row["success_std"] == pytest.approx(10.0)
+    assert row["no_failure"] == pytest.approx(81.0)
+    assert row["collision"] == pytest.approx(20.0)
+    assert row["run_s"] == pytest.approx(20.0)
+    assert row["steps_per_episode"] == pytest.approx(50.0)
+    # mean curve 15, 75, 80, 80, 80: within 1 point of the final 80 from episode 600 on
+    assert row["settled"] == 600 and row["plateau"]
+
+
+def test_a_curve_still_rising_is_not_a_plateau(scaling_table, tmp_path):
+    make_cell(tmp_path, 2, [run_doc(0.9, [0.2, 0.4, 0.6, 0.7, 0.9], 1.0)])
+    (row,) = scaling_table.rows_of(tmp_path)
+    assert not row["plateau"]
+
+
+def test_a_sweep_without_finished_runs_says_so(scaling_table, tmp_path, capsys):
+    (tmp_path / "cells" / "algorithm=double,scenario.robots=8").mkdir(parents=True)
+    scaling_table.main(tmp_path)
+    assert capsys.readouterr().out == "(no cell finished yet)\n"
+    assert not (tmp_path / "scaling.png").exists()
+    assert "(no cell finished yet)" in (tmp_path / "scaling.md").read_text()
