@@ -2,7 +2,8 @@
 # The transfer table's figures (experiments/results/physics_transfer): for each scenario,
 # run 0 of its paper-budget double-Q cell trained again alone (bit for bit) into
 # RUNS/<scenario>, then Fig 10-style trajectories of two greedy test episodes under the
-# cell-move surrogate and under ode (dt 2.5e-5), and for f the README's ode animation.
+# cell-move surrogate and under ode (cell moves at the default motion.cell_solver: fast),
+# and for f the README's ode animation.
 #   bash experiments/transfer_plots.sh [SCENARIO ...]     (default: a b c d e f)
 # Environment: RUNS (runs/transfer), MINIBOTS (.venv/bin/minibots).
 set -euo pipefail
@@ -21,7 +22,7 @@ for s in "${SCENARIOS[@]}"; do
   "$MB" plot trajectories "$run" --motion surrogate --episodes 2 \
     --out "$OUT/trajectories_${s}_surrogate.png" > /dev/null
   "$MB" evaluate --run "$run" --motion ode --episodes 2 --record 2 \
-    --set robot.solver.dt_s=2.5e-5 --out "$run/ode.csv" --overwrite > /dev/null
+    --out "$run/ode.csv" --overwrite > /dev/null
   "$MB" plot trajectories "$run" --motion ode --episodes 2 \
     --out "$OUT/trajectories_${s}_ode.png" > /dev/null
   if [ "$s" = f ]; then
