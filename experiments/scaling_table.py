@@ -63,6 +63,11 @@ def rows_of(sweep: Path) -> list[dict]:
     return sorted(rows, key=lambda r: (r["board_cm"], r["algorithm"], r["robots"]))
 
 
+def other(row: dict) -> float:
+    """The share of episodes failed otherwise than by collision or the step limit (%)."""
+    return row["zone"] + row["off_board"] + row["other_goal"]
+
+
 def num(value: float, digits: int) -> str:
     """value rounded, '-' for NaN (a path without any successful episode)."""
     return "-" if value != value else f"{value:.{digits}f}"
@@ -74,13 +79,12 @@ def table(rows: list[dict]) -> str:
              "| training per run (s) | robot-steps per episode | within 1 point of the final "
              "success after |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        other = r["zone"] + r["off_board"] + r["other_goal"]
         settled = ("-" if r["settled"] is None else
                    f"{r['settled'] / 1e6:.1f} M ({100 * r['settled'] / r['budget']:.0f} %)")
         lines.append(f"| {r['board_cm']} | {r['algorithm']} | {r['robots']} | {r['runs']} | "
                      f"{r['success']:.1f} ± {r['success_std']:.1f} | {r['no_failure']:.1f} | "
                      f"{num(r['path_moves'], 2)} | {num(r['path_cm'], 2)} | "
-                     f"{r['collision']:.1f} | {r['step_limit']:.1f} | {other:.1f} | "
+                     f"{r['collision']:.1f} | {r['step_limit']:.1f} | {other(r):.1f} | "
                      f"{r['run_s']:.1f} | "
                      f"{r['steps_per_episode']:.0f} | {settled} |")
     return "\n".join(lines) + "\n"
@@ -93,15 +97,19 @@ def figure(rows: list[dict], out: Path) -> None:
     import matplotlib.pyplot as plt
 
     panels = (("success", "success (%)"), ("no_failure", "no failure (%)"),
-              ("path_moves", "path (moves)"), ("collision", "collision (% of episodes)"),
-              ("step_limit", "step limit (% of episodes)"), ("run_s", "training per run (s)"))
-    fig, axes = plt.subplots(2, 3, figsize=(13, 7), constrained_layout=True)
+              ("path_moves", "path (moves)"), ("steps_per_episode", "robot-steps per episode"),
+              ("collision", "collision (% of episodes)"),
+              ("step_limit", "step limit (% of episodes)"),
+              ("other", "zone, off board, other goal (%)"), ("run_s", "training per run (s)"))
+    fig, axes = plt.subplots(2, 4, figsize=(17, 7), constrained_layout=True)
     lines = sorted({(r["board_cm"], r["algorithm"]) for r in rows})
     for ax, (key, label) in zip(axes.flat, panels):
         for board, algorithm in lines:
             pts = [r for r in rows if (r["board_cm"], r["algorithm"]) == (board, algorithm)]
-            ax.plot([r["robots"] for r in pts], [r[key] for r in pts], "o-" if algorithm ==
+            ax.plot([r["robots"] for r in pts], [other(r) if key == "other" else r[key]
+                                                  for r in pts], "o-" if algorithm ==
                     "double" else "s--", label=f"{board} cm, {algorithm} Q")
+        ax.set_xticks(sorted({r["robots"] for r in rows}))
         ax.set_xlabel("robots")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)

@@ -57,6 +57,9 @@ def test_a_cell_s_row_is_its_runs_means(scaling_table, tmp_path):
     assert row["steps_per_episode"] == pytest.approx(50.0)
     # mean curve 15, 75, 80, 80, 80: within 1 point of the final 80 from episode 600 on
     assert row["settled"] == 600 and row["plateau"]
+    scaling_table.main(tmp_path)
+    assert (tmp_path / "scaling.png").stat().st_size > 0
+    assert "| 30 | double | 6 | 2 | 80.0 ± 10.0 | 81.0 |" in (tmp_path / "scaling.md").read_text()
 
 
 def test_a_curve_still_rising_is_not_a_plateau(scaling_table, tmp_path):
