@@ -6,9 +6,13 @@ SWEEP_DIR (experiments/results/scaling, written by `minibots sweep --config
 experiments/scaling.yaml --profile paper`) holds cells/<id>/config.yaml and runs/run-*.json.
 For every cell with runs: success in both readings (every robot at its goal; no failure),
 the path in moves and in cm, the failure causes, training time per run and robot-steps per
-training episode, and whether its mean learning curve reached its plateau (within 1 point
-of the final success for the last fifth of the budget). Writes SWEEP_DIR/scaling.md and
-SWEEP_DIR/scaling.png; with --readme also the README's summary between its markers.
+training episode, where its mean learning curve comes within 1 point of the final success
+for good, and whether it reached its plateau: the curve's mean over the last fifth of the
+budget within PLATEAU_POINTS of the final test's success (a curve still rising by R points
+over that fifth lags the final by about R / 2; each curve point is 100 episodes a run, so
+a single point's noise of 1-2 points would decide a test on points alone). Writes
+SWEEP_DIR/scaling.md and SWEEP_DIR/scaling.png; with --readme also the README's summary
+between its markers.
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ from readme_block import write_block
 HERE = Path(__file__).resolve().parent
 SWEEP = HERE / "results" / "scaling"
 CAUSES = ("collision", "step_limit", "zone", "off_board", "other_goal")
+PLATEAU_POINTS = 1.0   # the largest lag of the curve's last fifth behind the final success
 
 
 def cell_row(cell: Path) -> dict | None:
@@ -43,6 +48,7 @@ def cell_row(cell: Path) -> dict | None:
     curve = 100 * np.mean([[row["success_rate"] for row in d["curve"]] for d in docs], axis=0)
     final = mean("success_rate", 100)
     settled = settled_at(episodes, curve, final, 1.0) if len(curve) else None
+    lag = final - float(curve[len(curve) - max(1, len(curve) // 5):].mean())
     budget = docs[0]["episodes"]
     return {
         "algorithm": config["algorithm"], "board_cm": config["scenario"]["board_cm"],
@@ -54,7 +60,7 @@ def cell_row(cell: Path) -> dict | None:
         **{c: mean(f"{c}_rate", 100) for c in CAUSES},
         "run_s": float(np.mean([d["train_seconds"] for d in docs])),
         "steps_per_episode": float(np.mean([d["robot_steps"] / d["episodes"] for d in docs])),
-        "settled": settled, "plateau": settled is not None and settled <= 0.8 * budget,
+        "settled": settled, "lag": lag, "plateau": lag < PLATEAU_POINTS,
     }
 
 
@@ -77,7 +83,8 @@ def table(rows: list[dict]) -> str:
     lines = ["| board (cm) | algorithm | robots | runs | success (%) | no failure (%) | "
              "path (moves) | path (cm) | collision (%) | step limit (%) | other failures (%) "
              "| training per run (s) | robot-steps per episode | within 1 point of the final "
-             "success after |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "success after | last fifth of the curve under the final (points) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         settled = ("-" if r["settled"] is None else
                    f"{r['settled'] / 1e6:.1f} M ({100 * r['settled'] / r['budget']:.0f} %)")
@@ -86,7 +93,8 @@ def table(rows: list[dict]) -> str:
                      f"{num(r['path_moves'], 2)} | {num(r['path_cm'], 2)} | "
                      f"{r['collision']:.1f} | {r['step_limit']:.1f} | {other(r):.1f} | "
                      f"{r['run_s']:.1f} | "
-                     f"{r['steps_per_episode']:.0f} | {settled} |")
+                     f"{r['steps_per_episode']:.0f} | {settled} | "
+                     f"{r['lag']:.1f}{'' if r['plateau'] else ' (rising)'} |")
     return "\n".join(lines) + "\n"
 
 

@@ -55,17 +55,28 @@ def test_a_cell_s_row_is_its_runs_means(scaling_table, tmp_path):
     assert row["collision"] == pytest.approx(20.0)
     assert row["run_s"] == pytest.approx(20.0)
     assert row["steps_per_episode"] == pytest.approx(50.0)
-    # mean curve 15, 75, 80, 80, 80: within 1 point of the final 80 from episode 600 on
-    assert row["settled"] == 600 and row["plateau"]
+    # mean curve 15, 75, 80, 80, 80: within 1 point of the final 80 from episode 600 on;
+    # its last fifth (one point of five) at 80, no lag
+    assert row["settled"] == 600 and row["lag"] == pytest.approx(0.0) and row["plateau"]
     scaling_table.main(tmp_path)
     assert (tmp_path / "scaling.png").stat().st_size > 0
-    assert "| 30 | double | 6 | 2 | 80.0 ± 10.0 | 81.0 |" in (tmp_path / "scaling.md").read_text()
+    text = (tmp_path / "scaling.md").read_text()
+    assert "| 30 | double | 6 | 2 | 80.0 ± 10.0 | 81.0 |" in text and "| 0.0 |\n" in text
 
 
 def test_a_curve_still_rising_is_not_a_plateau(scaling_table, tmp_path):
-    make_cell(tmp_path, 2, [run_doc(0.9, [0.2, 0.4, 0.6, 0.7, 0.9], 1.0)])
+    curve = [0.1 * k for k in range(10)]      # 0-90 %: its last fifth at 80 and 90
+    make_cell(tmp_path, 2, [run_doc(0.9, curve, 1.0)])
     (row,) = scaling_table.rows_of(tmp_path)
-    assert not row["plateau"]
+    assert row["lag"] == pytest.approx(5.0) and not row["plateau"]
+    assert row["settled"] == 2000                # only its last point is within 1 point
+
+
+def test_a_noisy_curve_at_its_final_level_is_a_plateau(scaling_table, tmp_path):
+    curve = [0.5, 0.9, 0.92, 0.88, 0.91, 0.89, 0.92, 0.88, 0.91, 0.89]
+    make_cell(tmp_path, 2, [run_doc(0.9, curve, 1.0)])
+    (row,) = scaling_table.rows_of(tmp_path)
+    assert row["settled"] == 1800 and row["plateau"]   # late by point-by-point settling
 
 
 def test_a_sweep_without_finished_runs_says_so(scaling_table, tmp_path, capsys):
