@@ -24,6 +24,11 @@ if [ -f "$src/experiments/table2_best_reading.yaml" ]; then
   collect "$src" paper/best_reading
 fi
 collect "$src" scaling
+# the scaling cells trained longer, once their sweep file is written as long_runs.sh does
+if [ -f "$src/experiments/scaling_extended.yaml" ]; then
+  "$PY" experiments/scaling_table.py --extend-sweep
+  collect "$src" scaling_extended
+fi
 copied=0
 while IFS= read -r f; do
   mkdir -p "$(dirname "$f")"

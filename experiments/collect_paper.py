@@ -36,7 +36,7 @@ RESULTS = Path("experiments") / "results"
 SWEEPS = {"paper/table2": "table2", "paper/fig5_single": "fig5_single",
           "paper/table2_unparked": "table2_unparked", "paper/fig7_kc": "fig7_kc",
           "paper/readings": "readings_paper", "paper/best_reading": "table2_best_reading",
-          "scaling": "scaling"}
+          "scaling": "scaling", "scaling_extended": "scaling_extended"}
 
 
 def copy_runs(source: Path, target: Path) -> int:

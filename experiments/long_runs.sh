@@ -11,7 +11,9 @@
 #   2. best reading      Table 2's a-e in the f reading nearest the paper, once every
 #                        reading is complete (about 1 CPU h)
 #   3. metric readings   Table 2's 240 runs trained again, one at a time (about 2 CPU h)
-#   4. scaling           the ring family, 1-8 robots                   (about 7.5 CPU h)
+#   4. scaling           the ring family, 1-8 robots (about 7.5 CPU h), then the cells
+#                        not at their plateau at twice the budget (scaling_table.py
+#                        --extend-sweep)
 #   5. physics transfer  Table 2 under the dynamics, ode 20 episodes per run, and the
 #                        policies of b, d, f trained on under the surrogate (about 17 CPU h
 #                        when stage 3 ran in this checkout and left its tables: f's
@@ -59,6 +61,11 @@ if wants 4; then
   stage 4 "scaling (experiments/scaling.yaml)"
   mb sweep --config experiments/scaling.yaml --out experiments/results/scaling \
     --profile paper --workers 2
+  # the cells whose curve had not reached its plateau, at twice the budget
+  if "$PY" experiments/scaling_table.py --extend-sweep; then
+    mb sweep --config experiments/scaling_extended.yaml \
+      --out experiments/results/scaling_extended --profile paper --workers 2
+  fi
 fi
 if wants 5; then
   stage 5 "Table 2 under the dynamics (experiments/physics_transfer.py)"

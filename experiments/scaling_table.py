@@ -1,6 +1,7 @@
 """The scaling study's table and figure from the sweep's compact results alone.
 
     python experiments/scaling_table.py [SWEEP_DIR] [--readme]
+    python experiments/scaling_table.py --extend-sweep
 
 SWEEP_DIR (experiments/results/scaling, written by `minibots sweep --config
 experiments/scaling.yaml --profile paper`) holds cells/<id>/config.yaml and runs/run-*.json.
@@ -12,7 +13,10 @@ budget within PLATEAU_POINTS of the final test's success (a curve still rising b
 over that fifth lags the final by about R / 2; each curve point is 100 episodes a run, so
 a single point's noise of 1-2 points would decide a test on points alone). Writes
 SWEEP_DIR/scaling.md and SWEEP_DIR/scaling.png; with --readme also the README's summary
-between its markers.
+between its markers. --extend-sweep writes experiments/scaling_extended.yaml, the cells
+still rising at EXTEND times the budget, once every cell is complete; their results
+(SWEEP_DIR_extended) join the table as rows of their own budget and the figure as hollow
+markers.
 """
 
 from __future__ import annotations
@@ -29,6 +33,8 @@ from readme_block import write_block
 
 HERE = Path(__file__).resolve().parent
 SWEEP = HERE / "results" / "scaling"
+EXTEND_SWEEP = HERE / "scaling_extended.yaml"
+EXTEND = 2   # the budget factor of a cell that had not reached its plateau
 CAUSES = ("collision", "step_limit", "zone", "off_board", "other_goal")
 PLATEAU_POINTS = 1.0   # the largest lag of the curve's last fifth behind the final success
 
@@ -66,7 +72,56 @@ def cell_row(cell: Path) -> dict | None:
 
 def rows_of(sweep: Path) -> list[dict]:
     rows = [r for c in sorted((sweep / "cells").glob("*")) if (r := cell_row(c))]
-    return sorted(rows, key=lambda r: (r["board_cm"], r["algorithm"], r["robots"]))
+    return sorted(rows, key=lambda r: (r["board_cm"], r["algorithm"], r["robots"],
+                                       r["budget"]))
+
+
+def extended(sweep: Path) -> Path:
+    """The results of the study's cells trained longer (scaling_extended.yaml)."""
+    return sweep.with_name(sweep.name + "_extended")
+
+
+def complete(sweep: Path) -> bool:
+    """Whether every cell of the sweep has all the runs its config asks for."""
+    cells = sorted((sweep / "cells").glob("*"))
+    return bool(cells) and all(
+        len(list((c / "runs").glob("run-*.json")))
+        >= yaml.safe_load((c / "config.yaml").read_text())["train"]["runs"] for c in cells)
+
+
+def scaled(profile: dict) -> dict:
+    """A profile with every train.episodes and train.epsilon.every times EXTEND: the same
+    exploration schedule, stretched."""
+    def scale(keys: dict) -> dict:
+        return {k: v * EXTEND if k in ("train.episodes", "train.epsilon.every") else v
+                for k, v in keys.items()}
+    return {"set": scale(profile["set"]),
+            "when": [{"match": rule["match"], "set": scale(rule["set"])}
+                     for rule in profile.get("when", [])]}
+
+
+def write_extend_sweep() -> None:
+    """experiments/scaling_extended.yaml: the cells that had not reached their plateau at
+    the paper's budget, at EXTEND times it; once every cell of the study is complete."""
+    if not complete(SWEEP):
+        raise SystemExit("some scaling cell still lacks runs: no extension yet")
+    rising = [r for r in rows_of(SWEEP) if not r["plateau"]]
+    if not rising:
+        raise SystemExit("every scaling cell reached its plateau: nothing to extend")
+    study = yaml.safe_load((HERE / "scaling.yaml").read_text())
+    sweep = {"base": study["base"], "set": study["set"],
+             "cells": [{"algorithm": r["algorithm"], "scenario.board_cm": r["board_cm"],
+                        "scenario.robots": r["robots"]} for r in rising],
+             "profiles": {"paper": scaled(study["profiles"]["paper"])}}
+    EXTEND_SWEEP.write_text(
+        f"# The cells of experiments/scaling.yaml whose learning curve had not reached its\n"
+        f"# plateau at the paper's budget (its last fifth more than {PLATEAU_POINTS:g} point\n"
+        f"# under the final success), trained at {EXTEND} times the budget, written by\n"
+        f"#   python experiments/scaling_table.py --extend-sweep\n"
+        f"#   minibots sweep --config experiments/scaling_extended.yaml \\\n"
+        f"#       --out experiments/results/scaling_extended --profile paper\n"
+        + yaml.safe_dump(sweep, sort_keys=False, default_flow_style=None, width=88))
+    print(f"wrote {EXTEND_SWEEP}: {len(rising)} cells at {EXTEND} x the budget")
 
 
 def other(row: dict) -> float:
@@ -80,15 +135,17 @@ def num(value: float, digits: int) -> str:
 
 
 def table(rows: list[dict]) -> str:
-    lines = ["| board (cm) | algorithm | robots | runs | success (%) | no failure (%) | "
+    lines = ["| board (cm) | algorithm | robots | episodes per run | runs | success (%) | "
+             "no failure (%) | "
              "path (moves) | path (cm) | collision (%) | step limit (%) | other failures (%) "
              "| training per run (s) | robot-steps per episode | within 1 point of the final "
              "success after | last fifth of the curve under the final (points) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         settled = ("-" if r["settled"] is None else
                    f"{r['settled'] / 1e6:.1f} M ({100 * r['settled'] / r['budget']:.0f} %)")
-        lines.append(f"| {r['board_cm']} | {r['algorithm']} | {r['robots']} | {r['runs']} | "
+        lines.append(f"| {r['board_cm']} | {r['algorithm']} | {r['robots']} | "
+                     f"{r['budget'] / 1e6:g} M | {r['runs']} | "
                      f"{r['success']:.1f} ± {r['success_std']:.1f} | {r['no_failure']:.1f} | "
                      f"{num(r['path_moves'], 2)} | {num(r['path_cm'], 2)} | "
                      f"{r['collision']:.1f} | {r['step_limit']:.1f} | {other(r):.1f} | "
@@ -111,12 +168,25 @@ def figure(rows: list[dict], out: Path) -> None:
               ("other", "zone, off board, other goal (%)"), ("run_s", "training per run (s)"))
     fig, axes = plt.subplots(2, 4, figsize=(17, 7), constrained_layout=True)
     lines = sorted({(r["board_cm"], r["algorithm"]) for r in rows})
+    least = {line: min(r["budget"] for r in rows if (r["board_cm"], r["algorithm"]) == line)
+             for line in lines}
+
+    def value(r, key):
+        return other(r) if key == "other" else r[key]
     for ax, (key, label) in zip(axes.flat, panels):
-        for board, algorithm in lines:
-            pts = [r for r in rows if (r["board_cm"], r["algorithm"]) == (board, algorithm)]
-            ax.plot([r["robots"] for r in pts], [other(r) if key == "other" else r[key]
-                                                  for r in pts], "o-" if algorithm ==
-                    "double" else "s--", label=f"{board} cm, {algorithm} Q")
+        for line in lines:
+            board, algorithm = line
+            pts = [r for r in rows if (r["board_cm"], r["algorithm"]) == line]
+            marker = "o" if algorithm == "double" else "s"
+            base = [r for r in pts if r["budget"] == least[line]]
+            drawn = ax.plot([r["robots"] for r in base], [value(r, key) for r in base],
+                            marker + ("-" if algorithm == "double" else "--"),
+                            label=f"{board} cm, {algorithm} Q")[0]
+            longer = [r for r in pts if r["budget"] != least[line]]
+            if longer:
+                ax.plot([r["robots"] for r in longer], [value(r, key) for r in longer], marker,
+                        mfc="none", color=drawn.get_color(),
+                        label=f"{board} cm, {algorithm} Q, {EXTEND} x the budget")
         ax.set_xticks(sorted({r["robots"] for r in rows}))
         ax.set_xlabel("robots")
         ax.set_ylabel(label)
@@ -130,6 +200,9 @@ def figure(rows: list[dict], out: Path) -> None:
 
 def main(sweep: Path, readme: bool = False) -> None:
     rows = rows_of(sweep)
+    if rows and extended(sweep).is_dir():
+        rows = sorted(rows + rows_of(extended(sweep)), key=lambda r: (
+            r["board_cm"], r["algorithm"], r["robots"], r["budget"]))
     text = table(rows) if rows else "(no cell finished yet)\n"
     (sweep / "scaling.md").write_text(
         "# Scaling: the ring family against the robot count and the board\n\n"
@@ -144,5 +217,7 @@ def main(sweep: Path, readme: bool = False) -> None:
 
 
 if __name__ == "__main__":
+    if "--extend-sweep" in sys.argv[1:]:
+        sys.exit(write_extend_sweep())
     args = [a for a in sys.argv[1:] if not a.startswith("--")]
     main(Path(args[0]) if args else SWEEP, "--readme" in sys.argv[1:])

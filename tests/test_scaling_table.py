@@ -34,10 +34,11 @@ def run_doc(success: float, curve: list[float], seconds: float) -> dict:
                       for k, s in enumerate(curve)]}
 
 
-def make_cell(sweep: Path, robots: int, docs: list[dict]) -> None:
-    cell = sweep / "cells" / f"algorithm=double,scenario.robots={robots}"
+def make_cell(sweep: Path, robots: int, docs: list[dict], runs: int = 2,
+              algorithm: str = "double") -> None:
+    cell = sweep / "cells" / f"algorithm={algorithm},scenario.robots={robots}"
     (cell / "runs").mkdir(parents=True)
-    config = {"algorithm": "double",
+    config = {"algorithm": algorithm, "train": {"runs": runs},
               "scenario": {"board_cm": 30, "goals": [[k, 0] for k in range(robots)]}}
     (cell / "config.yaml").write_text(yaml.safe_dump(config))
     for k, doc in enumerate(docs):
@@ -61,7 +62,7 @@ def test_a_cell_s_row_is_its_runs_means(scaling_table, tmp_path):
     scaling_table.main(tmp_path)
     assert (tmp_path / "scaling.png").stat().st_size > 0
     text = (tmp_path / "scaling.md").read_text()
-    assert "| 30 | double | 6 | 2 | 80.0 ± 10.0 | 81.0 |" in text and "| 0.0 |\n" in text
+    assert "| 30 | double | 6 | 0.001 M | 2 | 80.0 ± 10.0 | 81.0 |" in text and "| 0.0 |\n" in text
 
 
 def test_a_curve_still_rising_is_not_a_plateau(scaling_table, tmp_path):
@@ -85,3 +86,56 @@ def test_a_sweep_without_finished_runs_says_so(scaling_table, tmp_path, capsys):
     assert capsys.readouterr().out == "(no cell finished yet)\n"
     assert not (tmp_path / "scaling.png").exists()
     assert "(no cell finished yet)" in (tmp_path / "scaling.md").read_text()
+
+
+RISING = [0.1 * k for k in range(10)]
+FLAT = [0.9] * 10
+
+
+def test_the_extension_sweep_holds_the_rising_cells_at_twice_the_budget(
+        scaling_table, tmp_path, monkeypatch):
+    from minibots.sweep import load_sweep
+
+    sweep, path = tmp_path / "scaling", tmp_path / "scaling_extended.yaml"
+    monkeypatch.setattr(scaling_table, "SWEEP", sweep)
+    monkeypatch.setattr(scaling_table, "EXTEND_SWEEP", path)
+    make_cell(sweep, 3, [run_doc(0.9, FLAT, 1.0)], runs=1)
+    make_cell(sweep, 5, [run_doc(0.9, RISING, 1.0)], runs=2, algorithm="single")
+    with pytest.raises(SystemExit, match="still lacks runs"):
+        scaling_table.write_extend_sweep()              # the 5-robot cell has 1 of 2 runs
+    assert not path.exists()
+    (sweep / "cells" / "algorithm=single,scenario.robots=5" / "runs" / "run-001.json"
+     ).write_text(json.dumps(run_doc(0.9, RISING, 1.0)))
+    scaling_table.write_extend_sweep()
+    doc = yaml.safe_load(path.read_text())
+    assert doc["cells"] == [{"algorithm": "single", "scenario.board_cm": 30,
+                             "scenario.robots": 5}]
+    doc["base"] = str(EXPERIMENTS / doc["base"])
+    path.write_text(yaml.safe_dump(doc))
+    (cell,) = load_sweep(path, profile="paper").cells
+    assert cell.id == "algorithm=single,scenario.board_cm=30,scenario.robots=5"
+    assert cell.config.scenario.board_cm == 30 and len(cell.config.scenario.goals) == 5
+    assert (cell.config.train.episodes, cell.config.train.epsilon.every) == (10_000_000, 1000)
+    assert cell.config.train.runs == 10
+
+
+def test_every_cell_at_its_plateau_extends_nothing(scaling_table, tmp_path, monkeypatch):
+    sweep, path = tmp_path / "scaling", tmp_path / "scaling_extended.yaml"
+    monkeypatch.setattr(scaling_table, "SWEEP", sweep)
+    monkeypatch.setattr(scaling_table, "EXTEND_SWEEP", path)
+    make_cell(sweep, 3, [run_doc(0.9, FLAT, 1.0)], runs=1)
+    with pytest.raises(SystemExit, match="nothing to extend"):
+        scaling_table.write_extend_sweep()
+    assert not path.exists()
+
+
+def test_the_longer_budget_s_rows_join_the_table(scaling_table, tmp_path):
+    sweep = tmp_path / "scaling"
+    make_cell(sweep, 5, [run_doc(0.8, RISING, 1.0)])
+    longer = run_doc(0.95, FLAT, 2.0) | {"episodes": 2000}
+    make_cell(tmp_path / "scaling_extended", 5, [longer])
+    scaling_table.main(sweep)
+    text = (sweep / "scaling.md").read_text()
+    assert "| 30 | double | 5 | 0.001 M | 1 | 80.0 ± 0.0 |" in text
+    assert "| 30 | double | 5 | 0.002 M | 1 | 95.0 ± 0.0 |" in text
+    assert (sweep / "scaling.png").stat().st_size > 0
