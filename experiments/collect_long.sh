@@ -6,7 +6,8 @@
 # readings from long_runs.sh's worktree of their commit, beside SOURCE; Table 2's a-e in the
 # best f reading once its sweep file is written from them, as long_runs.sh does); the
 # run files physics_transfer.py and metric_readings.py wrote in SOURCE since it was made
-# (newer than its checkout of this script) are copied over. Review, then commit.
+# (newer than its checkout of this script) are copied over, and metric_readings.py's Q
+# tables (git-ignored), which a later long_runs.sh takes from here. Review, then commit.
 set -euo pipefail
 src=$(cd "${1:?usage: collect_long.sh SOURCE}" && pwd)
 cd "$(dirname "$0")/.."
@@ -38,6 +39,13 @@ done < <(cd "$src" && find experiments/results/physics_transfer/runs \
            experiments/results/paper/metric_readings -name 'run-*.json' \
            -newer experiments/long_runs.sh 2>/dev/null | sort)
 echo "physics_transfer / metric_readings: $copied run files copied"
+# metric_readings.py's Q tables (git-ignored), for a later long_runs.sh's stage 5
+tables=0
+while IFS= read -r f; do
+  if [ ! -e "$f" ]; then cp "$src/$f" "$f"; tables=$((tables + 1)); fi
+done < <(cd "$src" && find experiments/results/paper/metric_readings -name 'run-*.tables.npy' \
+           2>/dev/null | sort)
+echo "metric_readings: $tables Q tables copied (git-ignored)"
 "$PY" experiments/readings_paper_table.py --readme
 "$PY" experiments/transfer_table.py --readme > /dev/null
 if [ -d experiments/results/scaling/cells ]; then

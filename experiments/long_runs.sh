@@ -69,6 +69,15 @@ if wants 4; then
 fi
 if wants 5; then
   stage 5 "Table 2 under the dynamics (experiments/physics_transfer.py)"
+  # the Q tables stage 3 left (git-ignored), from the main checkout if collect_long.sh
+  # brought them there: physics_transfer.py then need not train those runs again
+  main_tables=$(cd .. && pwd)/main/experiments/results/paper/metric_readings
+  if [ -d "$main_tables" ] && [ "$main_tables" != "$PWD/experiments/results/paper/metric_readings" ]; then
+    (cd "$main_tables" && find . -name 'run-*.tables.npy') | while IFS= read -r f; do
+      [ -e "experiments/results/paper/metric_readings/$f" ] ||
+        cp "$main_tables/$f" "experiments/results/paper/metric_readings/$f"
+    done
+  fi
   "$PY" experiments/physics_transfer.py c a b d e f --ode-episodes 20 --workers 2
 fi
 echo "== $(date -u +%Y-%m-%dT%H:%M:%SZ) done"
