@@ -190,6 +190,7 @@ def transfer_run(scenario: str, run: int, ode_episodes: int, dynamics: bool,
     from minibots.atomic import write_file
     from minibots.compact import clean
     from minibots.config import load_config
+    from minibots.rundir import git_revision
 
     numba.set_num_threads(1)
     config = load_config(cell(scenario) / "config.yaml")
@@ -212,6 +213,7 @@ def transfer_run(scenario: str, run: int, ode_episodes: int, dynamics: bool,
         more = continue_on_surrogate(q, config, run, budget)
         seconds["dynamics_train"] = time.perf_counter() - t0
         doc["dynamics"] = {
+            "git_revision": git_revision(),
             "episodes": budget, "epsilon": DYNAMICS_EPSILON, "seed": DYNAMICS_SEED + run,
             "robot_steps": more.robot_steps,
             "curve": [clean(row) for row in more.curve],
