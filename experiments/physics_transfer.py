@@ -24,11 +24,13 @@ A run that metric_readings.py retrained in this checkout is not trained again: i
 (metric_readings.tables_path) and its final test, checked there to equal the committed
 one, are taken from there.
 
-A run writes OUT/<scenario>/run-<r>.json (its rows, seeds, timings, commit) when its grid
-policy's tests end and again when its dynamics stage ends; a part whose rows the file
-holds (the ode test with at least --ode-episodes episodes) is not done again, so the
-computation resumes from the committed files on any machine. Tasks run on --workers
-processes of one numba thread each (a run's results do not depend on it).
+A run writes OUT/<scenario>/run-<r>.json (its rows, seeds, timings, and the commit and
+kernels of its latest grid tests) when its grid policy's tests end and again when its
+dynamics stage ends. A test whose row the file holds (for ode: with at least
+--ode-episodes episodes at today's ode step) is not run again, nor a dynamics stage with
+all of its tests, so the computation resumes from the committed files on any machine.
+Tasks run on --workers processes of one numba thread each (a run's results do not depend
+on it).
 `python experiments/transfer_table.py` tabulates the files.
 """
 
@@ -98,24 +100,38 @@ def continue_on_surrogate(q, config, run: int, episodes: int, curve_points: int 
     return train(cfg, resume=state)
 
 
-def tests_done(doc: dict, ode_episodes: int, nearest: bool = True) -> bool:
-    """Whether a run's document (nearest) or its dynamics part (not nearest) has every
-    surrogate test of tests_of and an ode test of at least ode_episodes episodes."""
-    names = SURROGATE_TESTS if nearest else SURROGATE_TESTS[:1]
-    return (all(name in doc for name in names)
-            and doc.get("ode", {}).get("test_episodes", 0) >= ode_episodes)
+def missing(doc: dict, ode_episodes: int, dt_s: float, nearest: bool = True) -> list[str]:
+    """The tests of tests_of(config, ode_episodes, nearest) whose rows a run's document
+    (nearest) or its dynamics part (not nearest) lacks; an ode row counts only with at
+    least ode_episodes episodes at the ode step dt_s."""
+    names = list(SURROGATE_TESTS if nearest else SURROGATE_TESTS[:1])
+    if ode_episodes:
+        names.append("ode")
+    ode = doc.get("ode", {})
+    return [n for n in names if n not in doc or n == "ode" and not (
+        ode["test_episodes"] >= ode_episodes and doc.get("ode_dt_s") == dt_s)]
+
+
+def ode_step(config) -> float:
+    """The step (s) at which ode cell moves integrate for this config."""
+    from minibots.motion.cell_solver import cell_robot
+
+    return cell_robot(config).solver.dt_s
 
 
 def done(path: Path, ode_episodes: int, dynamics: bool) -> bool:
-    """Whether a run's file exists with every test of the grid policy (tests_done) and the
-    dynamics stage if asked for (and planned for its scenario)."""
+    """Whether a run's file exists with every test of the grid policy and, if asked for
+    (and planned for its scenario), the dynamics stage with its tests (missing)."""
+    from minibots.config import load_config
+
     if not path.is_file():
         return False
     doc = json.loads(path.read_text())
+    dt_s = ode_step(load_config(cell(doc["scenario"]) / "config.yaml"))
     if (dynamics and doc["scenario"] in DYNAMICS_EPISODES
-            and not tests_done(doc.get("dynamics", {}), ode_episodes, nearest=False)):
+            and missing(doc.get("dynamics", {}), ode_episodes, dt_s, nearest=False)):
         return False
-    return tests_done(doc, ode_episodes)
+    return not missing(doc, ode_episodes, dt_s)
 
 
 def synchronous_calibration(where: Path) -> Path:
@@ -182,8 +198,9 @@ def transfer_run(scenario: str, run: int, ode_episodes: int, dynamics: bool,
                  out: Path) -> dict:
     """Train run ``run`` of the scenario's cell again and test it on every model; with
     ``dynamics`` (and a budget for the scenario) continue it on the surrogate and test
-    that policy too. Each of the two parts writes the run's file when it ends, and a part
-    the file already holds is not done again (a stop loses at most the part under way)."""
+    that policy too. The run's file is written after each of the two parts; a test whose
+    row the file already holds is not run again, nor the dynamics part if it has all of
+    its own (a stop loses at most the part under way)."""
     import numba
 
     from minibots import seeding
@@ -194,18 +211,22 @@ def transfer_run(scenario: str, run: int, ode_episodes: int, dynamics: bool,
 
     numba.set_num_threads(1)
     config = load_config(cell(scenario) / "config.yaml")
-    master = seeding.final_test_seed(config)
+    master, dt_s = seeding.final_test_seed(config), ode_step(config)
     path = result_path(out, scenario, run)
     doc = json.loads(path.read_text()) if path.is_file() else {}
     budget = DYNAMICS_EPISODES.get(scenario, 0) if dynamics else 0
     q = None
-    if not tests_done(doc, ode_episodes):
-        seconds = {}
-        q, doc = grid_policy(config, scenario, run, seconds)
-        doc |= run_tests(q, tests_of(config, ode_episodes), master, run, seconds)
+    todo = missing(doc, ode_episodes, dt_s)
+    if todo:
+        seconds = doc.get("seconds", {})
+        q, head = grid_policy(config, scenario, run, seconds)
+        if doc.get("ode_dt_s") != dt_s:
+            doc.pop("ode", None)   # measured at another ode step
+        tests = {n: t for n, t in tests_of(config, ode_episodes).items() if n in todo}
+        doc = {**doc, **head} | run_tests(q, tests, master, run, seconds)
         doc["seconds"] = seconds
         write_file(path, json.dumps(doc, indent=1) + "\n")
-    if budget and not tests_done(doc.get("dynamics", {}), ode_episodes, nearest=False):
+    if budget and missing(doc.get("dynamics", {}), ode_episodes, dt_s, nearest=False):
         seconds = doc["seconds"]
         if q is None:
             q, _ = grid_policy(config, scenario, run, seconds)
@@ -213,7 +234,7 @@ def transfer_run(scenario: str, run: int, ode_episodes: int, dynamics: bool,
         more = continue_on_surrogate(q, config, run, budget)
         seconds["dynamics_train"] = time.perf_counter() - t0
         doc["dynamics"] = {
-            "git_revision": git_revision(),
+            "git_revision": git_revision(), "ode_dt_s": dt_s,
             "episodes": budget, "epsilon": DYNAMICS_EPSILON, "seed": DYNAMICS_SEED + run,
             "robot_steps": more.robot_steps,
             "curve": [clean(row) for row in more.curve],
@@ -229,7 +250,6 @@ def grid_policy(config, scenario: str, run: int, seconds: dict):
     checked against the committed one. The training time goes into ``seconds``."""
     from minibots import compact
     from minibots.kernels import SOURCE_KEY
-    from minibots.motion.cell_solver import cell_robot
     from minibots.rundir import git_revision
     from minibots.training import train
 
@@ -248,7 +268,7 @@ def grid_policy(config, scenario: str, run: int, seconds: dict):
     return q, {"scenario": scenario, "run": run, "git_revision": git_revision(),
                "kernels": SOURCE_KEY, "train_seed": committed["train_seed"],
                "run_test_seed": committed["run_test_seed"], "grid_equals_committed": True,
-               "grid": grid, "ode_dt_s": cell_robot(config).solver.dt_s}
+               "grid": grid, "ode_dt_s": ode_step(config)}
 
 
 def retrained_tables(scenario: str, run: int, want: dict):

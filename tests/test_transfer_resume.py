@@ -1,6 +1,7 @@
 """physics_transfer.py writes a run's file after each of its two parts (the grid policy's
 tests, then its training on the dynamics), so a stop during the second part keeps the
-first, and a resumed run does only what its file lacks."""
+first, and a resumed run does only what its file lacks: a test whose row it holds is not
+run again (an ode row only counts at today's ode step)."""
 
 from __future__ import annotations
 
@@ -33,7 +34,8 @@ def transfer(monkeypatch):
     def grid_policy(config, scenario, run, seconds):
         calls["grid_policy"] += 1
         seconds["train"] = 1.0
-        return np.zeros(3), {"scenario": scenario, "run": run, "grid": {"success_rate": 1.0}}
+        return np.zeros(3), {"scenario": scenario, "run": run, "grid": {"success_rate": 1.0},
+                             "ode_dt_s": physics_transfer.ode_step(config)}
 
     def run_tests(q, tests, master, run, seconds, prefix=""):
         calls["tests"].append(prefix + ",".join(tests))
@@ -61,7 +63,7 @@ def test_a_stop_in_the_dynamics_part_keeps_the_grid_tests(transfer, tmp_path):
         physics_transfer.transfer_run("d", 3, 2, True, tmp_path)
     kept = json.loads(path.read_text())
     assert kept["ode"]["test_episodes"] == 2 and "dynamics" not in kept
-    assert physics_transfer.tests_done(kept, 2)
+    assert physics_transfer.missing(kept, 2, kept["ode_dt_s"]) == []
     assert not physics_transfer.done(path, 2, True)
     assert physics_transfer.done(path, 2, False)
 
@@ -74,15 +76,14 @@ def test_a_stop_in_the_dynamics_part_keeps_the_grid_tests(transfer, tmp_path):
     assert physics_transfer.done(path, 2, True)
 
 
-def test_more_ode_episodes_redo_the_parts_that_have_fewer(transfer, tmp_path):
+def test_more_ode_episodes_redo_the_ode_tests_and_the_dynamics(transfer, tmp_path):
     physics_transfer, calls = transfer
     path = physics_transfer.result_path(tmp_path, "d", 0)
     physics_transfer.transfer_run("d", 0, 2, True, tmp_path)
     assert physics_transfer.done(path, 2, True) and not physics_transfer.done(path, 3, True)
     calls["tests"] = []
     physics_transfer.transfer_run("d", 0, 3, True, tmp_path)
-    assert calls["tests"] == ["surrogate,surrogate_nearest,surrogate_synchronous,ode",
-                              "dynamics_surrogate,ode"]
+    assert calls["tests"] == ["ode", "dynamics_surrogate,ode"]   # surrogate rows kept
     assert physics_transfer.done(path, 3, True)
 
 
@@ -92,3 +93,50 @@ def test_a_scenario_without_a_dynamics_budget_has_one_part(transfer, tmp_path):
     physics_transfer.transfer_run("a", 0, 2, True, tmp_path)
     assert calls["continue"] == 0 and "dynamics" not in json.loads(path.read_text())
     assert physics_transfer.done(path, 2, True)
+
+
+def test_a_pass_without_ode_adds_the_missing_tests_and_keeps_the_ode_row(transfer, tmp_path):
+    physics_transfer, calls = transfer
+    path = physics_transfer.result_path(tmp_path, "c", 0)
+    physics_transfer.transfer_run("c", 0, 20, False, tmp_path)
+    doc = json.loads(path.read_text())
+    del doc["surrogate_synchronous"]                 # a file from before that test existed
+    path.write_text(json.dumps(doc))
+    calls["tests"] = []
+    physics_transfer.transfer_run("c", 0, 0, False, tmp_path)
+    assert calls["tests"] == ["surrogate_synchronous"]
+    kept = json.loads(path.read_text())
+    assert kept["ode"]["test_episodes"] == 20 and "surrogate_synchronous" in kept
+    assert physics_transfer.done(path, 20, False)
+
+
+def test_an_ode_row_at_another_step_is_measured_again(transfer, tmp_path):
+    physics_transfer, calls = transfer
+    path = physics_transfer.result_path(tmp_path, "c", 1)
+    physics_transfer.transfer_run("c", 1, 5, False, tmp_path)
+    doc = json.loads(path.read_text())
+    dt_s, doc["ode_dt_s"] = doc["ode_dt_s"], 2.5e-5   # the step of the earliest ode tests
+    path.write_text(json.dumps(doc))
+    assert physics_transfer.missing(doc, 5, dt_s) == ["ode"]
+    assert physics_transfer.missing(doc, 0, dt_s) == []
+    assert not physics_transfer.done(path, 5, False) and physics_transfer.done(path, 0, False)
+    calls["tests"] = []
+    physics_transfer.transfer_run("c", 1, 5, False, tmp_path)
+    assert calls["tests"] == ["ode"]
+    assert json.loads(path.read_text())["ode_dt_s"] == dt_s
+    assert physics_transfer.done(path, 5, False)
+
+
+def test_new_grid_tests_drop_an_ode_row_of_another_step(transfer, tmp_path):
+    physics_transfer, calls = transfer
+    path = physics_transfer.result_path(tmp_path, "c", 2)
+    physics_transfer.transfer_run("c", 2, 5, False, tmp_path)
+    doc = json.loads(path.read_text())
+    doc["ode_dt_s"] = 2.5e-5
+    del doc["surrogate_synchronous"]
+    path.write_text(json.dumps(doc))
+    calls["tests"] = []
+    physics_transfer.transfer_run("c", 2, 0, False, tmp_path)
+    assert calls["tests"] == ["surrogate_synchronous"]
+    kept = json.loads(path.read_text())
+    assert "ode" not in kept and kept["ode_dt_s"] != 2.5e-5   # the file stays consistent
