@@ -220,8 +220,9 @@ def transfer_run(scenario: str, run: int, ode_episodes: int, dynamics: bool,
     if todo:
         seconds = doc.get("seconds", {})
         q, head = grid_policy(config, scenario, run, seconds)
-        if doc.get("ode_dt_s") != dt_s:
-            doc.pop("ode", None)   # measured at another ode step
+        if doc.get("ode_dt_s") != dt_s:   # measured at another ode step
+            doc.pop("ode", None)
+            seconds.pop("ode", None)
         tests = {n: t for n, t in tests_of(config, ode_episodes).items() if n in todo}
         doc = {**doc, **head} | run_tests(q, tests, master, run, seconds)
         doc["seconds"] = seconds

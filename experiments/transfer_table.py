@@ -110,7 +110,7 @@ def success_table(summary: dict, docs: dict) -> list[str]:
         same = all(doc["grid_equals_committed"] for doc in docs[s])
         episodes = " / ".join(str(r[m]["episodes"]) if m in r else "-"
                               for m in ("grid", "surrogate", "ode"))
-        ode_runs = f" ({r['ode']['runs']} runs)" if "ode" in r and \
+        ode_runs = f" ({runs_text(r['ode']['runs'])})" if "ode" in r and \
             r["ode"]["runs"] != r["grid"]["runs"] else ""
         lines.append(
             f"| {s} | {r['grid']['runs']} of {RUNS_PER_CELL} | {pm(r['grid'], 'success_rate')} | "
@@ -192,6 +192,10 @@ def dynamics_table(docs: dict) -> list[str]:
     return lines + [""] + curves if curves else []
 
 
+def runs_text(n: int) -> str:
+    return f"{n} run" if n == 1 else f"{n} runs"
+
+
 def readme_table(summary: dict) -> str:
     """The README's summary: success per model, and the in-move failures of each."""
     lines = ["| scenario | runs | success (%) grid | surrogate | ode | surrogate, nearest-point "
@@ -199,7 +203,7 @@ def readme_table(summary: dict) -> str:
              "collision / zone / off board / stalled |", "|---|---|---|---|---|---|---|"]
     for s, r in summary.items():
         u, o = r.get("surrogate"), r.get("ode")
-        ode = pm(o, "success_rate") + (f" ({o['runs']} runs x {o['episodes']})" if o else "")
+        ode = pm(o, "success_rate") + (f" ({runs_text(o['runs'])} x {o['episodes']})" if o else "")
         lines.append(f"| {s} | {r['grid']['runs']} | {pm(r['grid'], 'success_rate')} | "
                      f"{pm(u, 'success_rate')} | {ode} | "
                      f"{pm(r.get('surrogate_nearest'), 'success_rate')} | "

@@ -140,3 +140,4 @@ def test_new_grid_tests_drop_an_ode_row_of_another_step(transfer, tmp_path):
     assert calls["tests"] == ["surrogate_synchronous"]
     kept = json.loads(path.read_text())
     assert "ode" not in kept and kept["ode_dt_s"] != 2.5e-5   # the file stays consistent
+    assert "ode" not in kept["seconds"]
