@@ -40,18 +40,18 @@ The paper-budget double-Q policies of [`../paper/table2`](../paper/table2) (20 r
 checked bit for bit against it (its final grid test equals the committed compact result;
 the last column of the first table), then tested greedily from the test starts of its
 own stream: on the grid (1000 episodes), under the cell-move `surrogate` (1000) and under
-`ode` cell moves (physics.md 9, `motion.action: cell`; each run file records the ode step
-`ode_dt_s`: 2.5e-5 s for c's runs 0-1, the default 1/60 ms from 2026-12-22 on), the zone
-judged as its region (`motion.zone_check: region`, the default). The last model is the
-surrogate on the same episodes under the earlier rule, `motion.zone_check: nearest_point`
-(a centre was in the zone when its nearest lattice point was), which put the zone's
-corner on the midpoint of diagonals the grid allows: [`nearest_point/`](nearest_point/)
-keeps the table measured under that rule at da6c9da. The runs tested from 2026-12-24 on
-also have the surrogate with the moves' timing taken out ("moves in lockstep": every move
-departs at once and takes the same time, no stalls, `physics_transfer.synchronous_calibration`):
-what fails in the move there is the geometry of the grid's plan, what fails only under the
-calibrated timing comes from moves that take different times. Mean ± std over runs; path and time
-over successful episodes. Written by `python experiments/transfer_table.py --readme` from
+`ode` cell moves (physics.md 9, `motion.action: cell`, at the default
+`motion.cell_solver: fast`, dt 1/60 ms; each run file records the step as `ode_dt_s`),
+the zone judged as its region (`motion.zone_check: region`, the default). Two more
+readings of the surrogate on the same episodes: the earlier zone rule,
+`motion.zone_check: nearest_point` (a centre was in the zone when its nearest lattice
+point was), which put the zone's corner on the midpoint of diagonals the grid allows
+([`nearest_point/`](nearest_point/) keeps the table measured under that rule at da6c9da);
+and the moves' timing taken out ("moves in lockstep": every move departs at once and
+takes the same time, no stalls, `physics_transfer.synchronous_calibration`), where what
+fails in the move is the geometry of the grid's plan, so that what fails only under the
+calibrated timing comes from moves that take different times. Mean ± std over runs;
+path and time over successful episodes. Written by `python experiments/transfer_table.py --readme` from
 the run files of `python experiments/physics_transfer.py` (`runs/<scenario>/`); a scenario
 appears with the runs done so far.
 
