@@ -55,6 +55,17 @@ def transfer(monkeypatch):
     return physics_transfer, calls
 
 
+def as_older_file(path: Path, drop: tuple[str, ...] = (), **values) -> dict:
+    """Rewrite a run's file as an earlier version of the script left it: without the rows
+    in ``drop``, with ``values`` set; the new document."""
+    doc = json.loads(path.read_text())
+    for key in drop:
+        del doc[key]
+    doc.update(values)
+    path.write_text(json.dumps(doc))
+    return doc
+
+
 def test_a_stop_in_the_dynamics_part_keeps_the_grid_tests(transfer, tmp_path):
     physics_transfer, calls = transfer
     path = physics_transfer.result_path(tmp_path, "d", 3)
@@ -99,9 +110,7 @@ def test_a_pass_without_ode_adds_the_missing_tests_and_keeps_the_ode_row(transfe
     physics_transfer, calls = transfer
     path = physics_transfer.result_path(tmp_path, "c", 0)
     physics_transfer.transfer_run("c", 0, 20, False, tmp_path)
-    doc = json.loads(path.read_text())
-    del doc["surrogate_synchronous"]                 # a file from before that test existed
-    path.write_text(json.dumps(doc))
+    as_older_file(path, drop=("surrogate_synchronous",))   # before that test existed
     calls["tests"] = []
     physics_transfer.transfer_run("c", 0, 0, False, tmp_path)
     assert calls["tests"] == ["surrogate_synchronous"]
@@ -114,9 +123,8 @@ def test_an_ode_row_at_another_step_is_measured_again(transfer, tmp_path):
     physics_transfer, calls = transfer
     path = physics_transfer.result_path(tmp_path, "c", 1)
     physics_transfer.transfer_run("c", 1, 5, False, tmp_path)
-    doc = json.loads(path.read_text())
-    dt_s, doc["ode_dt_s"] = doc["ode_dt_s"], 2.5e-5   # the step of the earliest ode tests
-    path.write_text(json.dumps(doc))
+    dt_s = json.loads(path.read_text())["ode_dt_s"]
+    doc = as_older_file(path, ode_dt_s=2.5e-5)          # the step of the earliest ode tests
     assert physics_transfer.missing(doc, 5, dt_s) == ["ode"]
     assert physics_transfer.missing(doc, 0, dt_s) == []
     assert not physics_transfer.done(path, 5, False) and physics_transfer.done(path, 0, False)
@@ -131,10 +139,7 @@ def test_new_grid_tests_drop_an_ode_row_of_another_step(transfer, tmp_path):
     physics_transfer, calls = transfer
     path = physics_transfer.result_path(tmp_path, "c", 2)
     physics_transfer.transfer_run("c", 2, 5, False, tmp_path)
-    doc = json.loads(path.read_text())
-    doc["ode_dt_s"] = 2.5e-5
-    del doc["surrogate_synchronous"]
-    path.write_text(json.dumps(doc))
+    as_older_file(path, drop=("surrogate_synchronous",), ode_dt_s=2.5e-5)
     calls["tests"] = []
     physics_transfer.transfer_run("c", 2, 0, False, tmp_path)
     assert calls["tests"] == ["surrogate_synchronous"]
