@@ -39,7 +39,7 @@ done < <(cd "$src" && find experiments/results/physics_transfer/runs \
            experiments/results/paper/metric_readings -name 'run-*.json' \
            -newer experiments/long_runs.sh 2>/dev/null | sort)
 echo "physics_transfer / metric_readings: $copied run files copied"
-# metric_readings.py's Q tables (git-ignored), for a later long_runs.sh's stage 5
+# metric_readings.py's Q tables (git-ignored), for a later long_runs.sh's stage 4
 tables=0
 while IFS= read -r f; do
   if [ ! -e "$f" ]; then cp "$src/$f" "$f"; tables=$((tables + 1)); fi
