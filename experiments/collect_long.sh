@@ -5,9 +5,9 @@
 # The sweeps' runs go through collect_paper.py (copied, re-hashed, cells assembled: the
 # readings from long_runs.sh's worktree of their commit, beside SOURCE; Table 2's a-e in the
 # best f reading once its sweep file is written from them, as long_runs.sh does); the
-# run files physics_transfer.py and metric_readings.py wrote in SOURCE since it was made
-# (newer than its checkout of this script) are copied over, and metric_readings.py's Q
-# tables (git-ignored), which a later long_runs.sh takes from here. Review, then commit.
+# run files physics_transfer.py and metric_readings.py wrote in SOURCE (those git sees as
+# new or changed there) are copied over, and metric_readings.py's Q tables (git-ignored),
+# which a later long_runs.sh takes from here. Review, then commit.
 set -euo pipefail
 src=$(cd "${1:?usage: collect_long.sh SOURCE}" && pwd)
 cd "$(dirname "$0")/.."
@@ -35,9 +35,9 @@ while IFS= read -r f; do
   mkdir -p "$(dirname "$f")"
   cp "$src/$f" "$f"
   copied=$((copied + 1))
-done < <(cd "$src" && find experiments/results/physics_transfer/runs \
-           experiments/results/paper/metric_readings -name 'run-*.json' \
-           -newer experiments/long_runs.sh 2>/dev/null | sort)
+done < <(git -C "$src" ls-files --modified --others --exclude-standard -- \
+           'experiments/results/physics_transfer/runs/*/run-*.json' \
+           'experiments/results/paper/metric_readings/*/run-*.json' | sort -u)
 echo "physics_transfer / metric_readings: $copied run files copied"
 # metric_readings.py's Q tables (git-ignored), for a later long_runs.sh's stage 4
 tables=0
