@@ -18,7 +18,8 @@
 #   5. scaling           the ring family, 1-8 robots, then the cells not at their plateau
 #                        at twice the budget (scaling_table.py --extend-sweep); the 1-6
 #                        robot double-Q cells of the 30 cm board took 46-205 s per run,
-#                        8 robots more than 30 min (2026-12-24): about 20 CPU h in all
+#                        8 robots about an hour, most of it drawing their starts
+#                        (2026-12-24): about 20 CPU h in all
 # Cheaper stages first, so that each finished stage completes the results that read it;
 # the physics transfer goes before the scaling study as it is the shorter of the two and
 # completes two issues' results.
