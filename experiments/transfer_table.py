@@ -51,9 +51,9 @@ and the moves' timing taken out ("moves in lockstep": every move departs at once
 takes the same time, no stalls, `physics_transfer.synchronous_calibration`), where what
 fails in the move is the geometry of the grid's plan, so that what fails only under the
 calibrated timing comes from moves that take different times. Mean ± std over runs;
-path and time over successful episodes. Written by `python experiments/transfer_table.py --readme` from
-the run files of `python experiments/physics_transfer.py` (`runs/<scenario>/`); a scenario
-appears with the runs done so far.
+path and time over successful episodes. Written by `python experiments/transfer_table.py
+--readme` from the run files of `python experiments/physics_transfer.py`
+(`runs/<scenario>/`); a scenario appears with the runs done so far.
 
 """
 MOVES_NOTE = """The moves per robot (its path in lattice moves, over successful episodes) are the
