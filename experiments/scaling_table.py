@@ -72,8 +72,12 @@ def cell_row(cell: Path) -> dict | None:
 
 def rows_of(sweep: Path) -> list[dict]:
     rows = [r for c in sorted((sweep / "cells").glob("*")) if (r := cell_row(c))]
-    return sorted(rows, key=lambda r: (r["board_cm"], r["algorithm"], r["robots"],
-                                       r["budget"]))
+    return sorted(rows, key=row_order)
+
+
+def row_order(row: dict) -> tuple:
+    """Rows by board, algorithm, robot count, then budget."""
+    return row["board_cm"], row["algorithm"], row["robots"], row["budget"]
 
 
 def extended(sweep: Path) -> Path:
@@ -201,8 +205,7 @@ def figure(rows: list[dict], out: Path) -> None:
 def main(sweep: Path, readme: bool = False) -> None:
     rows = rows_of(sweep)
     if rows and extended(sweep).is_dir():
-        rows = sorted(rows + rows_of(extended(sweep)), key=lambda r: (
-            r["board_cm"], r["algorithm"], r["robots"], r["budget"]))
+        rows = sorted(rows + rows_of(extended(sweep)), key=row_order)
     text = table(rows) if rows else "(no cell finished yet)\n"
     (sweep / "scaling.md").write_text(
         "# Scaling: the ring family against the robot count and the board\n\n"
