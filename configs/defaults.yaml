@@ -12,6 +12,7 @@ scenario:  # Board, zone, goals and start rules (method.md sections 1-2); robots
   goals: [[11, 15], [15, 19], [19, 15], [15, 11]]  # one goal point [x, y] per robot
   starts: perimeter  # 'perimeter' (uniform on the board's edge points) or one {x: 'c +- r', y: 'c +- r'} per robot (integers in [c - r, c + r])
   min_spacing_cm: 10.0  # every pair of start points at least this far apart (cm); starts are always more than a body diameter apart
+  start_draw: rejection  # how start points are drawn: rejection (every robot at once, all redrawn until every pair is far enough apart; scenario f's) or spaced (starts: perimeter only; the same distribution in a few draws however crowded the edge, docs/method.md section 2)
 algorithm: double  # double: van Hasselt's target; double_paper: the paper's printed max_a' B(s', a'); single: Q-learning
 reward:  # Reward of method.md section 4 and its reading switches (section 7).
   k: 1.0  # weight of the proximity penalty

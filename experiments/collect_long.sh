@@ -39,7 +39,7 @@ done < <(git -C "$src" ls-files --modified --others --exclude-standard -- \
            'experiments/results/physics_transfer/runs/*/run-*.json' \
            'experiments/results/paper/metric_readings/*/run-*.json' | sort -u)
 echo "physics_transfer / metric_readings: $copied run files copied"
-# metric_readings.py's Q tables (git-ignored), for a later long_runs.sh's stage 4
+# metric_readings.py's Q tables (git-ignored), for a later long_runs.sh's stage 5
 tables=0
 while IFS= read -r f; do
   if [ ! -e "$f" ]; then cp "$src/$f" "$f"; tables=$((tables + 1)); fi

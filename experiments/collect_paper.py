@@ -8,12 +8,12 @@ sweep (RESULTS_DIR as in SWEEPS, e.g. paper/readings; default: every one SOURCE 
 
 1. copy every finished run's compact result (runs/run-NNN.json and .npz, not the Q tables
    kept on that machine) that is not here yet;
-2. write each cell's config.yaml as this checkout resolves the sweep file, and re-hash
-   the run documents to it. A config key added since the computation started keeps its
-   default there, so the results stand; a cell whose stored config means anything else
-   is refused;
-3. assemble every cell whose runs are all here (again if its config was re-dumped), and
-   rewrite sweep.csv.
+2. write each cell's config.yaml (and its assembled run's) as this checkout resolves the
+   sweep file, and re-hash the run documents to it. A config key added since the
+   computation started keeps its default there, so the results stand; a cell whose
+   stored config means anything else is refused;
+3. assemble every cell whose runs are all here and that is not assembled yet, and
+   rewrite sweep.csv if anything was copied or assembled.
 
 Then commit experiments/results/paper and refresh the README's table
 (experiments/paper_table.py).
@@ -55,10 +55,9 @@ def copy_runs(source: Path, target: Path) -> int:
     return copied
 
 
-def rehash(target: Path, sweep) -> set[str]:
-    """Every cell's config.yaml and its runs' config_sha256 as this checkout writes them;
-    returns the cells whose config.yaml changed."""
-    changed = set()
+def rehash(target: Path, sweep) -> None:
+    """Every cell's config.yaml, its assembled run's and its runs' config_sha256 as this
+    checkout writes them (the same config: nothing else an assembled cell holds changes)."""
     for cell in sweep.cells:
         where = sweep_runs.cell_dir(target, cell)
         stored = where / "config.yaml"
@@ -67,16 +66,16 @@ def rehash(target: Path, sweep) -> set[str]:
         if load_config(stored) != cell.config:
             raise SystemExit(f"{stored}: not the config this checkout resolves for "
                              f"{cell.id}; nothing changed for it")
-        if stored.read_text() != dump_yaml(cell.config):
-            stored.write_text(dump_yaml(cell.config))
-            changed.add(cell.id)
+        text = dump_yaml(cell.config)
+        for path in (stored, where / "run" / "config.yaml"):
+            if path.exists() and path.read_text() != text:
+                path.write_text(text)
         digest = compact.config_sha256(cell.config)
         for path in sorted((where / "runs").glob("run-*.json")):
             doc = json.loads(path.read_text())
             if doc.get("config_sha256") != digest:
                 doc["config_sha256"] = digest
                 path.write_text(json.dumps(doc, indent=1) + "\n")
-    return changed
 
 
 def collect(source_root: Path, name: str) -> None:
@@ -91,15 +90,14 @@ def collect(source_root: Path, name: str) -> None:
             shutil.copyfile(config, here)
     if (source / "sweep.yaml").exists() and not (target / "sweep.yaml").exists():
         shutil.copyfile(source / "sweep.yaml", target / "sweep.yaml")
-    changed = rehash(target, sweep)
+    rehash(target, sweep)
     assembled = 0
     for cell in sweep.cells:
         docs = sweep_runs.finished_runs(target, cell)
-        fresh = cell.id in changed or not sweep_runs.is_complete(target, cell)
-        if len(docs) == cell.config.train.runs and fresh:
+        if len(docs) == cell.config.train.runs and not sweep_runs.is_complete(target, cell):
             sweep_runs.assemble_cell(target, cell, docs)
             assembled += 1
-    if (target / "sweep.yaml").exists():
+    if (copied or assembled) and (target / "sweep.yaml").exists():
         sweep_runs.write_table(target, sweep)
     done = sum(len(sweep_runs.finished_runs(target, c)) for c in sweep.cells)
     total = sum(c.config.train.runs for c in sweep.cells)

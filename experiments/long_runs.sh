@@ -11,18 +11,15 @@
 #   2. best reading      Table 2's a-e in the f reading nearest the paper, once every
 #                        reading is complete (about 1 CPU h)
 #   3. metric readings   Table 2's 240 runs trained again, one at a time (about 2 CPU h)
-#   4. physics transfer  Table 2 under the dynamics, ode 20 episodes per run, and the
-#                        policies of b, d, f trained on under the surrogate (about 17 CPU h
+#   4. scaling           the ring family, 1-8 robots, then the cells not at their plateau
+#                        at twice the budget (scaling_table.py --extend-sweep); the 1-6
+#                        robot double-Q cells of the 30 cm board took 46-205 s per run
+#                        (2026-12-24): about 8 CPU h in all
+#   5. physics transfer  Table 2 under the dynamics, ode 20 episodes per run, and the
+#                        policies of b, d, f trained on under the surrogate (about 16 CPU h
 #                        when stage 3 left its tables in this checkout or the main one:
 #                        f's 10,000,000 episodes take about 12 CPU min per run)
-#   5. scaling           the ring family, 1-8 robots, then the cells not at their plateau
-#                        at twice the budget (scaling_table.py --extend-sweep); the 1-6
-#                        robot double-Q cells of the 30 cm board took 46-205 s per run,
-#                        8 robots about an hour, most of it drawing their starts
-#                        (2026-12-24): about 20 CPU h in all
-# Cheaper stages first, so that each finished stage completes the results that read it;
-# the physics transfer goes before the scaling study as it is the shorter of the two and
-# completes two issues' results.
+# Cheaper stages first, so that each finished stage completes the results that read it.
 # STAGES="2 3" runs only those.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -61,7 +58,17 @@ if wants 3; then
   "$PY" experiments/metric_readings.py --workers 2
 fi
 if wants 4; then
-  stage 4 "Table 2 under the dynamics (experiments/physics_transfer.py)"
+  stage 4 "scaling (experiments/scaling.yaml)"
+  mb sweep --config experiments/scaling.yaml --out experiments/results/scaling \
+    --profile paper --workers 2
+  # the cells whose curve had not reached its plateau, at twice the budget
+  if "$PY" experiments/scaling_table.py --extend-sweep; then
+    mb sweep --config experiments/scaling_extended.yaml \
+      --out experiments/results/scaling_extended --profile paper --workers 2
+  fi
+fi
+if wants 5; then
+  stage 5 "Table 2 under the dynamics (experiments/physics_transfer.py)"
   # the Q tables stage 3 left (git-ignored), from the main checkout if collect_long.sh
   # brought them there: physics_transfer.py then need not train those runs again
   main_tables=$(cd .. && pwd)/main/experiments/results/paper/metric_readings
@@ -72,15 +79,5 @@ if wants 4; then
     done
   fi
   "$PY" experiments/physics_transfer.py c a b d e f --ode-episodes 20 --workers 2
-fi
-if wants 5; then
-  stage 5 "scaling (experiments/scaling.yaml)"
-  mb sweep --config experiments/scaling.yaml --out experiments/results/scaling \
-    --profile paper --workers 2
-  # the cells whose curve had not reached its plateau, at twice the budget
-  if "$PY" experiments/scaling_table.py --extend-sweep; then
-    mb sweep --config experiments/scaling_extended.yaml \
-      --out experiments/results/scaling_extended --profile paper --workers 2
-  fi
 fi
 echo "== $(date -u +%Y-%m-%dT%H:%M:%SZ) done"

@@ -207,11 +207,13 @@ def main(sweep: Path, readme: bool = False) -> None:
     if rows and extended(sweep).is_dir():
         rows = sorted(rows + rows_of(extended(sweep)), key=row_order)
     text = table(rows) if rows else "(no cell finished yet)\n"
+    sweep.mkdir(parents=True, exist_ok=True)
     (sweep / "scaling.md").write_text(
         "# Scaling: the ring family against the robot count and the board\n\n"
         "Written by `python experiments/scaling_table.py` from the compact results of "
         "`minibots sweep --config experiments/scaling.yaml --profile paper`; means over "
-        "runs, path over successful episodes.\n\n" + text)
+        "runs, path over successful episodes.\n\n" + text
+        + ("\n![success, path, failures and cost against n](scaling.png)\n" if rows else ""))
     if rows:
         figure(rows, sweep / "scaling.png")
     print(text, end="")

@@ -47,6 +47,11 @@ class Scenario:
     min_spacing_cm: float = documented("every pair of start points at least this far apart (cm); "
                                  "starts are always more than a body diameter apart",
                                  "non_negative", default=0.0)
+    start_draw: Literal["rejection", "spaced"] = documented(
+        "how start points are drawn: rejection (every robot at once, all redrawn until "
+        "every pair is far enough apart; scenario f's) or spaced (starts: perimeter only; "
+        "the same distribution in a few draws however crowded the edge, docs/method.md "
+        "section 2)", default="rejection")
 
 
 @dataclass(frozen=True)

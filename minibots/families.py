@@ -61,10 +61,10 @@ def ring_goals(robots: int, board_cm: int) -> list[list[int]] | None:
 def starts_fit(robots: int, board_cm: int) -> bool:
     """Whether the start rule can place ``robots`` on the board's edge, START_SPACING_CM
     apart (as the kernel's draws would: world.satisfiable)."""
-    from .world import perimeter, satisfiable
+    from .world import edge_ring, satisfiable
 
-    points = perimeter(board_cm + 1)
-    return satisfiable([points] * robots, math.ceil(START_SPACING_CM ** 2))
+    points = edge_ring(board_cm + 1)
+    return satisfiable([points] * robots, math.ceil(START_SPACING_CM ** 2), points)
 
 
 def max_robots(board_cm: int) -> int:
@@ -102,4 +102,5 @@ def expand(spec: dict) -> dict:
     lo, hi = zone_bounds(board)
     name = f"ring{robots}" if board == PAPER_BOARD_CM else f"ring{robots}_board{board}"
     return {"name": name, "board_cm": board, "zone": {"x": [lo, hi], "y": [lo, hi]},
-            "goals": goals, "starts": "perimeter", "min_spacing_cm": START_SPACING_CM}
+            "goals": goals, "starts": "perimeter", "min_spacing_cm": START_SPACING_CM,
+            "start_draw": "spaced"}

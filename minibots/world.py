@@ -74,6 +74,19 @@ def perimeter(size: int) -> list[tuple[int, int]]:
             if x in (0, size - 1) or y in (0, size - 1)]
 
 
+def edge_ring(size: int) -> list[tuple[int, int]]:
+    """The board's edge points in order around it, one step (1 cm) apart, from (0, 0)."""
+    top = size - 1
+    return ([(x, 0) for x in range(top)] + [(top, y) for y in range(top)]
+            + [(x, top) for x in range(top, 0, -1)] + [(0, y) for y in range(top, 0, -1)])
+
+
+def start_gap(min_spacing2: int) -> int:
+    """The fewest steps along the edge between two starts at least sqrt(min_spacing2)
+    apart in the plane (a path along the edge is never shorter than the straight line)."""
+    return math.isqrt(min_spacing2 - 1) + 1
+
+
 def _start_candidates(scenario: Scenario, size: int, n: int) -> list[list[tuple[int, int]]]:
     starts = scenario.starts
     if starts == "perimeter":
@@ -127,7 +140,13 @@ def build_world(scenario: Scenario) -> World:
     # The rule's spacing, and always more than a body diameter (no collision at the start).
     min_spacing2 = max(math.ceil(scenario.min_spacing_cm ** 2 - 1e-9),
                        BODY_DIAMETER_CM ** 2 + 1)
-    _check_satisfiable(candidates, min_spacing2, scenario.min_spacing_cm)
+    spaced = scenario.start_draw == "spaced"
+    if spaced and scenario.starts != "perimeter":
+        raise ConfigError(f"scenario.start_draw = spaced: needs starts: perimeter (the robots "
+                          f"share the board's edge), not {scenario.starts!r}")
+    edge = edge_ring(size) if spaced else None
+    _check_satisfiable(candidates, min_spacing2, scenario.min_spacing_cm, edge)
+    ring = [x * size + y for x, y in edge] if spaced else []
 
     cell = np.full((n, size, size), FREE, np.int8)
     for i in range(n):
@@ -147,7 +166,8 @@ def build_world(scenario: Scenario) -> World:
     dist_class = distance_class(d2)
     stride = state_stride(n)
     return World(
-        **padded_layout(cell, start_cells, stride),
+        **padded_layout(cell, start_cells, np.array(ring, np.int64), stride),
+        start_gap=start_gap(min_spacing2) if spaced else 0,
         size=size, cell=cell,
         goal_x=np.array([g[0] for g in goals], np.int64),
         goal_y=np.array([g[1] for g in goals], np.int64),
@@ -182,24 +202,30 @@ def padded_outcome(cell: np.ndarray) -> np.ndarray:
     return out.reshape(n, -1)
 
 
-def padded_layout(cell: np.ndarray, start_cells: np.ndarray, stride: int) -> dict:
+def padded_layout(cell: np.ndarray, start_cells: np.ndarray, ring: np.ndarray,
+                  stride: int) -> dict:
     """The World fields of the padded board (pad, outcome, cell_x, cell_y, state_base,
-    delta, start_points) from the cell codes and the start points as x * size + y."""
+    delta, start_points, start_ring) from the cell codes and the start points and ring
+    as x * size + y."""
     size = cell.shape[1]
     pad = size + 2
     xs, ys = np.meshgrid(np.arange(-1, size + 1), np.arange(-1, size + 1), indexing="ij")
     inside = (xs >= 0) & (ys >= 0) & (xs < size) & (ys < size)
     base = np.where(inside, (xs * size + ys) * stride, 0)
-    starts = (start_cells // size + 1) * pad + start_cells % size + 1
+
+    def padded(points):
+        return ((points // size + 1) * pad + points % size + 1).astype(np.int32)
+
     return dict(pad=pad, outcome=padded_outcome(cell), cell_x=xs.ravel().astype(np.int32),
                 cell_y=ys.ravel().astype(np.int32), state_base=base.ravel().astype(np.int32),
                 delta=(ACTION_DX * pad + ACTION_DY).astype(np.int32),
-                start_points=starts.astype(np.int32))
+                start_points=padded(start_cells), start_ring=padded(ring))
 
 
-def satisfiable(candidates, min_spacing2: int) -> bool:
-    """Whether a joint draw of start points, one from each robot's candidates, keeps
-    every pair at least sqrt(min_spacing2) apart within MAX_START_DRAWS random draws."""
+def satisfiable(candidates, min_spacing2: int, ring=None) -> bool:
+    """Whether a draw of start points, one from each robot's candidates, keeps every pair
+    at least sqrt(min_spacing2) apart within MAX_START_DRAWS random draws: joint draws,
+    or with ring (the edge in order, start_draw spaced) placements spaced along it."""
     n = len(candidates)
     if n == 1:
         return True
@@ -209,8 +235,11 @@ def satisfiable(candidates, min_spacing2: int) -> bool:
     left, batch = MAX_START_DRAWS, 64
     while left > 0:
         batch = min(left, batch * 4)
-        pts = np.stack([p[rng.integers(len(p), size=batch)] for p in pools], axis=1)
-        ok = np.ones(batch, bool)
+        if ring is None:
+            pts = np.stack([p[rng.integers(len(p), size=batch)] for p in pools], axis=1)
+        else:
+            pts = _spaced_placements(rng, np.array(ring), n, start_gap(min_spacing2), batch)
+        ok = np.ones(len(pts), bool)
         for i in range(n):
             for j in range(i + 1, n):
                 ok &= ((pts[:, i] - pts[:, j]) ** 2).sum(axis=1) >= min_spacing2
@@ -220,9 +249,22 @@ def satisfiable(candidates, min_spacing2: int) -> bool:
     return False
 
 
-def _check_satisfiable(candidates, min_spacing2: int, min_spacing_cm: float) -> None:
-    """Fail fast, as the kernel would after MAX_START_DRAWS joint draws, on an impossible rule."""
-    if not satisfiable(candidates, min_spacing2):
+def _spaced_placements(rng, ring: np.ndarray, n: int, gap: int, batch: int) -> np.ndarray:
+    """``batch`` placements of n points on the ring, neighbours at least ``gap`` steps
+    apart (as kernels.grid._draw_spaced, robots unordered): (batch, n, 2)."""
+    points, bars = len(ring), n - 1
+    places = points - n * gap + bars
+    if places < bars:
+        return np.zeros((0, n, 2), np.int64)
+    first = rng.integers(points, size=(batch, 1))
+    cuts = np.sort(rng.random((batch, places)).argsort(axis=1)[:, :bars], axis=1)
+    k = np.arange(1, n)
+    return ring[np.concatenate([first, first + k * gap + cuts - (k - 1)], axis=1) % points]
+
+
+def _check_satisfiable(candidates, min_spacing2: int, min_spacing_cm: float, ring) -> None:
+    """Fail fast, as the kernel would after MAX_START_DRAWS draws, on an impossible rule."""
+    if not satisfiable(candidates, min_spacing2, ring):
         raise ConfigError(
             f"scenario.starts: no placement of {len(candidates)} robots with every pair at "
             f"least {max(min_spacing_cm, BODY_DIAMETER_CM)} cm apart in {MAX_START_DRAWS} "

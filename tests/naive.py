@@ -59,10 +59,22 @@ def naive_world(config):
         "goal_obstacles": bool(config.env.goal_obstacles),
         "starts": starts,
         "min_spacing_cm": float(sc.min_spacing_cm),
+        "start_draw": sc.start_draw,
+        "edge": edge_walk(sc.board_cm),
         "D": sc.board_cm * math.sqrt(2.0),
         # Kernel convention: the d2 value meaning "no other robot counts".
         "no_neighbour": 2 * (size + 1) ** 2 + 1,
     }
+
+
+def edge_walk(board_cm):
+    """The board's edge points walked once round from (0, 0): east, north, west, south."""
+    x, y, walk = 0, 0, []
+    for dx, dy in ((1, 0), (0, 1), (-1, 0), (0, -1)):
+        for _ in range(board_cm):
+            walk.append((x, y))
+            x, y = x + dx, y + dy
+    return walk
 
 
 def dist_class(d2):
@@ -254,23 +266,55 @@ class Xoshiro:
 
 # ------------------------------------------------------------------------- learning
 
+def far_apart(w, pts):
+    """Every pair at least min_spacing_cm and more than a body diameter apart."""
+    for i in range(len(pts)):
+        for j in range(i + 1, len(pts)):
+            d = math.sqrt((pts[i][0] - pts[j][0]) ** 2 + (pts[i][1] - pts[j][1]) ** 2)
+            if d < w["min_spacing_cm"] or d <= BODY_CM:
+                return False
+    return True
+
+
 def draw_starts(w, rng):
-    """Joint rejection: redraw every robot until all pairs are far enough apart."""
+    """The scenario's start draw: joint rejection, or placements spaced round the edge."""
+    draw = spaced_placement if w["start_draw"] == "spaced" else joint_placement
     n = len(w["goals"])
     for _ in range(MAX_START_DRAWS):
-        pts = []
-        for i in range(n):
-            cells = w["starts"][i]
-            pts.append(cells[rng.below(len(cells))])
-        ok = True
-        for i in range(n):
-            for j in range(i + 1, n):
-                d = math.sqrt((pts[i][0] - pts[j][0]) ** 2 + (pts[i][1] - pts[j][1]) ** 2)
-                if d < w["min_spacing_cm"] or d <= BODY_CM:
-                    ok = False
-        if ok:
+        pts = draw(w, rng, n)
+        if far_apart(w, pts):
             return [p[0] for p in pts], [p[1] for p in pts]
     raise RuntimeError("no start placement found")
+
+
+def joint_placement(w, rng, n):
+    """Every robot a uniform one of its candidates."""
+    return [w["starts"][i][rng.below(len(w["starts"][i]))] for i in range(n)]
+
+
+def spaced_placement(w, rng, n):
+    """Robot 0 on a uniform edge point; going round, each next robot at least `gap` steps
+    on, the slack spread as a uniform composition (Floyd's draw of n - 1 bar places), and
+    robots 1.. n-1 in a uniform order (Fisher-Yates from the last)."""
+    edge = w["edge"]
+    gap = 1
+    while gap < w["min_spacing_cm"] or gap <= BODY_CM:
+        gap += 1
+    bars = n - 1
+    places = len(edge) - n * gap + bars
+    first = rng.below(len(edge))
+    chosen = []
+    for top in range(places - bars, places):
+        t = rng.below(top + 1)
+        chosen.append(top if t in chosen else t)
+    chosen.sort()
+    stars_before = [b - k for k, b in enumerate(chosen)]
+    order = [first] + [first + (k + 1) * gap + stars_before[k] for k in range(bars)]
+    pts = [edge[i % len(edge)] for i in order]
+    for i in range(bars, 1, -1):
+        j = 1 + rng.below(i)
+        pts[i], pts[j] = pts[j], pts[i]
+    return pts
 
 
 def epsilon(config, episode):

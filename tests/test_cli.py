@@ -116,7 +116,7 @@ def test_config_resolves_every_override(empty_config):
     result = invoke("config", "--config", empty_config, *sets(overrides))
     assert result.exit_code == 0, result.output
     got = yaml.safe_load(result.stdout)
-    assert got["scenario"] == builtin_scenarios()["b"]
+    assert got["scenario"] == {**builtin_scenarios()["b"], "start_draw": "rejection"}
     assert got["algorithm"] == "double_paper"
     assert got["reward"] == {"k": 2.0, "c": 0.25, "L": 50.0, "step_cost": "per_step",
                              "gradient": "old"}

@@ -37,6 +37,7 @@ def test_the_ring_rule_places_the_goals_by_hand(robots, goals):
     assert scenario["goals"] == goals
     assert scenario["zone"] == {"x": [12, 18], "y": [12, 18]}
     assert scenario["starts"] == "perimeter" and scenario["min_spacing_cm"] == 10.0
+    assert scenario["start_draw"] == "spaced"
 
 
 def test_four_ring_robots_are_the_paper_s_scenario_f_and_one_the_lone_robot():
@@ -59,9 +60,10 @@ def test_a_larger_board_keeps_the_zone_s_size_and_centres_it():
 
 
 @pytest.mark.parametrize("spec, message", [
-    ({"family": "ring", "robots": 9}, "scenario.robots = 9: the ring family fits at most 8 "
-                                      "robots on a 30 cm board"),
-    ({"family": "ring", "robots": 12, "board_cm": 40}, "fits at most 11 robots on a 40 cm"),
+    # twelve starts 10 cm apart fill the 120 cm edge: only placements with one at a corner
+    ({"family": "ring", "robots": 13}, "scenario.robots = 13: the ring family fits at most "
+                                       "12 robots on a 30 cm board"),
+    ({"family": "ring", "robots": 17, "board_cm": 40}, "fits at most 16 robots on a 40 cm"),
     ({"family": "ring", "robots": 0}, "scenario.robots = 0: expected an integer >= 1"),
     ({"family": "ring"}, "scenario.robots = None: expected an integer >= 1"),
     ({"family": "star", "robots": 3}, "scenario.family = 'star': expected one of ring"),
@@ -75,9 +77,9 @@ def test_a_family_that_cannot_hold_its_robots_is_refused_naming_the_limit(spec, 
 
 
 def test_a_bad_count_writes_nothing(tmp_path):
-    config = write_yaml(tmp_path / "ring.yaml", {"scenario": {"family": "ring", "robots": 9}})
+    config = write_yaml(tmp_path / "ring.yaml", {"scenario": {"family": "ring", "robots": 13}})
     result = invoke("train", "--config", config, "--out", tmp_path / "run", *sets(TINY))
-    assert result.exit_code == 2 and "fits at most 8 robots" in result.stderr
+    assert result.exit_code == 2 and "fits at most 12 robots" in result.stderr
     assert "Traceback" not in result.output and not (tmp_path / "run").exists()
 
 

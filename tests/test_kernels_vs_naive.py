@@ -20,7 +20,8 @@ sys.path.insert(0, os.path.dirname(__file__))
 
 import naive  # noqa: E402
 from minibots import seeding  # noqa: E402
-from minibots.config import from_dict  # noqa: E402
+from minibots.config import builtin_scenarios, from_dict  # noqa: E402
+from minibots.errors import ConfigError  # noqa: E402
 from minibots.kernels import grid, intrinsics, learning, rng as krng  # noqa: E402
 from minibots.world import build_rules, build_world_for  # noqa: E402
 
@@ -84,6 +85,76 @@ def test_naive_world_matches_world_arrays(scenario):
 @pytest.mark.fast
 def test_headings():
     assert [naive.heading(a) for a in range(8)] == list(zip(grid.ACTION_DX, grid.ACTION_DY))
+
+
+# ----------------------------------------------------------------------- start draws
+
+# Three robots on a 10 cm board, starts on its 40 edge points 10 cm apart: 600 ordered
+# placements are valid, 0.94 % of the joint draws, and the spacing along the edge (10
+# steps) lets through pairs across a corner that the plane rejects, (0, 5) and (5, 0).
+CROWDED = {"name": "crowded", "board_cm": 10, "zone": {"x": [4, 6], "y": [4, 6]},
+           "goals": [[1, 1], [9, 1], [5, 9]], "starts": "perimeter", "min_spacing_cm": 10.0}
+
+
+@njit
+def _draws(world, state, count):
+    n = world.goal_x.shape[0]
+    x, y = np.zeros(n, np.int64), np.zeros(n, np.int64)
+    out = np.zeros((count, n, 2), np.int64)
+    for k in range(count):
+        if not grid.draw_starts(world, state, x, y):
+            out[k] = -1
+        out[k, :, 0], out[k, :, 1] = x, y
+    return out
+
+
+@pytest.mark.fast
+@pytest.mark.parametrize("scenario", ["f", "crowded", "ring8"])
+@pytest.mark.parametrize("draw", ["rejection", "spaced"])
+def test_start_draws_match_naive(scenario, draw):
+    """Both start draws give the twin's points and leave its generator state."""
+    if scenario == "ring8":
+        from minibots.families import expand
+        mapping = expand({"family": "ring", "robots": 8})
+    else:
+        mapping = CROWDED if scenario == "crowded" else dict(builtin_scenarios()["f"])
+    config = make_config({**mapping, "start_draw": draw})
+    state = seeding.states(5, 1, seeding.TRAIN)[0].copy()
+    twin = naive.Xoshiro(state.copy())
+    w = naive.naive_world(config)
+    got = _draws(build_world_for(config), state, 20 if scenario == "ring8" else 300)
+    for points in got:
+        assert [tuple(p) for p in points] == list(zip(*naive.draw_starts(w, twin)))
+    assert np.array_equal(state, twin.state())
+
+
+@pytest.mark.parametrize("draw", ["rejection", "spaced"])
+def test_start_draws_are_uniform_over_the_valid_placements(draw):
+    """Every valid ordered placement of CROWDED (enumerated) as likely, and no other:
+    chi-square over the 600 within 6 standard deviations of its mean. Leaving out the
+    spaced draw's shuffle of who stands where, or its Euclidean check, fails it."""
+    config = make_config({**CROWDED, "start_draw": draw})
+    edge = naive.edge_walk(10)
+    valid = [t for t in itertools.permutations(edge, 3)
+             if all((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 >= 100
+                    for a, b in itertools.combinations(t, 2))]
+    assert len(valid) == 600
+    per = 200
+    got = _draws(build_world_for(config), seeding.states(9, 1, seeding.TRAIN)[0],
+                 per * len(valid))
+    counts = {}
+    for points in got:
+        key = tuple(map(tuple, points))
+        counts[key] = counts.get(key, 0) + 1
+    assert set(counts) <= set(valid)
+    chi2 = sum((counts.get(t, 0) - per) ** 2 / per for t in valid)
+    dof = len(valid) - 1
+    assert abs(chi2 - dof) < 6 * math.sqrt(2 * dof), chi2
+
+
+def test_spaced_draw_needs_perimeter_starts():
+    with pytest.raises(ConfigError, match="start_draw = spaced: needs starts: perimeter"):
+        build_world_for(make_config({**DUO, "start_draw": "spaced"}))
 
 
 # ------------------------------------------------------------------------------ rng
@@ -412,6 +483,8 @@ TRAIN_CASES = {
                                                "train__discount": "per_cm",
                                                "train__episodes": 300}),
     "duo-double-sequential": (DUO, "double", {"move_order": "sequential"}),
+    "crowded-double-spaced": ({**CROWDED, "start_draw": "spaced"}, "double",
+                              {"train__max_steps": 8}),
     "duo-single-bootstrap-cm": (DUO, "single", {"train__truncation": "bootstrap",
                                                  "train__discount": "per_cm"}),
     "duo-double-unparked-literal": (DUO, "double", {

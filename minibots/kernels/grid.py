@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .options import INLINE_JIT, JIT
+from .options import INLINE_JIT, JIT, SERIAL_JIT
 from .rng import below
 
 from ..rules import (ACTION_DX, ACTION_DY, CAUSES, COLLISION, DOUBLE, DOUBLE_PAPER,  # noqa: F401
@@ -55,6 +55,10 @@ class World(NamedTuple):
     state_base: np.ndarray    # int32 (pad * pad): (x * size + y) * state_stride, 0 off the board
     delta: np.ndarray         # int32 (N_ACTIONS,): the index step of each action
     start_points: np.ndarray  # int32 (robots, max candidates): each robot's start points
+    # scenario.start_draw = spaced: the board's edge points in order around it, and the
+    # least number of steps along it between two starts; empty and 0 for rejection.
+    start_ring: np.ndarray    # int32 (edge points,)
+    start_gap: int
 
 
 class Rules(NamedTuple):
@@ -147,25 +151,79 @@ def nearest(world, rules, pos, parked, d2):
 
 @njit(**INLINE_JIT)
 def draw_start_points(world, rng, pos):
-    """Draw start points (padded) by joint rejection until every pair is far enough apart.
+    """Draw start points (padded), every pair far enough apart, by the scenario's start_draw.
 
-    Returns False if MAX_START_DRAWS joint draws all failed (an unsatisfiable rule).
+    Returns False if MAX_START_DRAWS draws all failed (an unsatisfiable rule).
     """
+    if world.start_gap > 0:
+        return _draw_spaced(world, rng, pos)
+    return _draw_rejection(world, rng, pos)
+
+
+@njit(**INLINE_JIT)
+def _far_apart(world, pos):
+    """Whether every pair of points in pos is at least sqrt(min_spacing2) apart."""
+    n = pos.shape[0]
+    for i in range(n):
+        xi, yi = world.cell_x[index(pos[i])], world.cell_y[index(pos[i])]
+        for j in range(i + 1, n):
+            dx = xi - world.cell_x[index(pos[j])]
+            dy = yi - world.cell_y[index(pos[j])]
+            if dx * dx + dy * dy < world.min_spacing2:
+                return False
+    return True
+
+
+@njit(**INLINE_JIT)
+def _draw_rejection(world, rng, pos):
+    """Joint rejection: every robot a uniform candidate, all redrawn until far enough apart."""
     n = pos.shape[0]
     for _ in range(MAX_START_DRAWS):
         for i in range(n):
             pos[i] = world.start_points[i, below(rng, world.start_count[i])]
-        ok = True
-        for i in range(n):
-            xi, yi = world.cell_x[index(pos[i])], world.cell_y[index(pos[i])]
-            for j in range(i + 1, n):
-                dx = xi - world.cell_x[index(pos[j])]
-                dy = yi - world.cell_y[index(pos[j])]
-                if dx * dx + dy * dy < world.min_spacing2:
-                    ok = False
-            if not ok:
-                break
-        if ok:
+        if _far_apart(world, pos):
+            return True
+    return False
+
+
+@njit(**SERIAL_JIT)
+def _draw_spaced(world, rng, pos):
+    """The same distribution as _draw_rejection for robots that share the edge ring, in
+    about 2n draws however crowded it is: a uniform placement of the robots around the
+    ring with at least start_gap steps between neighbours (robot 0 on a uniform point,
+    the gaps' slack a uniform composition, the others in a uniform order), redrawn until
+    every pair is also far enough apart in the plane. A pair that is, is at least
+    start_gap steps apart along the ring (a step is 1 cm), so the redraws keep exactly the
+    valid placements, each as likely (docs/method.md section 2)."""
+    n = pos.shape[0]
+    ring = world.start_ring
+    points, gap, bars = ring.shape[0], world.start_gap, n - 1
+    places = points - n * gap + bars       # slack units and bars, in a row
+    if places < bars:
+        return False
+    for _ in range(MAX_START_DRAWS):
+        first = below(rng, points)
+        # Floyd's draw of `bars` distinct places in [0, places), kept sorted in pos[1:].
+        for k in range(bars):
+            top = places - bars + k
+            t = below(rng, top + 1)
+            for q in range(1, k + 1):
+                if pos[q] == t:
+                    t = top
+                    break
+            q = k + 1
+            while q > 1 and pos[q - 1] > t:
+                pos[q] = pos[q - 1]
+                q -= 1
+            pos[q] = t
+        # The k-th robot round the ring is k gaps and the slack before its bar past the first.
+        pos[0] = ring[first]
+        for k in range(1, n):
+            pos[k] = ring[(first + k * gap + pos[k] - (k - 1)) % points]
+        for i in range(bars, 1, -1):   # which robot stands where: Fisher-Yates on pos[1:]
+            j = 1 + below(rng, i)
+            pos[i], pos[j] = pos[j], pos[i]
+        if _far_apart(world, pos):
             return True
     return False
 

@@ -15,6 +15,7 @@ scenario:
   - {x: 15 +- 2.5, y: 29 +- 1}
   - {x: 29 +- 1, y: 15 +- 2.5}
   min_spacing_cm: 0.0
+  start_draw: rejection
 algorithm: double
 reward: {k: 1.0, c: 0.5, L: 1000.0, step_cost: per_cm, gradient: new}
 train:

@@ -15,6 +15,7 @@ scenario:
   - {x: 19 +- 1, y: 1 +- 1}
   - {x: 27 +- 1, y: 1 +- 1}
   min_spacing_cm: 0.0
+  start_draw: rejection
 algorithm: single
 reward: {k: 1.0, c: 0.5, L: 1000.0, step_cost: per_cm, gradient: new}
 train:

@@ -11,6 +11,7 @@ scenario:
   - [15, 11]
   starts: perimeter
   min_spacing_cm: 10.0
+  start_draw: rejection
 algorithm: double
 reward: {k: 1.0, c: 0.5, L: 1000.0, step_cost: per_cm, gradient: old}
 train:

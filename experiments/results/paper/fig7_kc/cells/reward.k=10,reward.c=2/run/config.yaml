@@ -11,6 +11,7 @@ scenario:
   - [15, 11]
   starts: perimeter
   min_spacing_cm: 10.0
+  start_draw: rejection
 algorithm: single
 reward: {k: 10.0, c: 2.0, L: 1000.0, step_cost: per_cm, gradient: new}
 train:
@@ -51,5 +52,5 @@ robot:
     decision_s: 2.0, heading_lo_deg: 1.5, heading_hi_deg: 6.0, reverse_allowed: false}
   solver: {dt_s: 1.0e-05, pgs_max_sweeps: 40, pgs_tolerance: 1.0e-07, stick_test: true}
 motion: {model: grid, action: cell, decision_s: null, check_s: 0.01, max_decisions: 2000,
-  steer_s: 0.1, arrive_mm: 0.2, move_timeout_s: 60.0, board_margin_cm: 0.1, initial_heading: random,
-  calibration: null}
+  steer_s: 0.1, arrive_mm: 0.2, move_timeout_s: 60.0, cell_solver: fast, zone_check: region,
+  board_margin_cm: 0.1, initial_heading: random, calibration: null}
