@@ -12,7 +12,8 @@ for good, and whether it reached its plateau: the curve's mean over the last fif
 budget within PLATEAU_POINTS of the final test's success (a curve still rising by R points
 over that fifth lags the final by about R / 2; each curve point is 100 episodes a run, so
 a single point's noise of 1-2 points would decide a test on points alone). Writes
-SWEEP_DIR/scaling.md and SWEEP_DIR/scaling.png; with --readme also the README's summary
+SWEEP_DIR/scaling.md and SWEEP_DIR/scaling.png once a cell has finished runs (before, it
+only prints); with --readme also the README's summary
 between its markers. --extend-sweep writes experiments/scaling_extended.yaml, the cells
 still rising at EXTEND times the budget, once every cell is complete; their results
 (SWEEP_DIR_extended) join the table as rows of their own budget and the figure as hollow
@@ -207,14 +208,13 @@ def main(sweep: Path, readme: bool = False) -> None:
     if rows and extended(sweep).is_dir():
         rows = sorted(rows + rows_of(extended(sweep)), key=row_order)
     text = table(rows) if rows else "(no cell finished yet)\n"
-    sweep.mkdir(parents=True, exist_ok=True)
-    (sweep / "scaling.md").write_text(
-        "# Scaling: the ring family against the robot count and the board\n\n"
-        "Written by `python experiments/scaling_table.py` from the compact results of "
-        "`minibots sweep --config experiments/scaling.yaml --profile paper`; means over "
-        "runs, path over successful episodes.\n\n" + text
-        + ("\n![success, path, failures and cost against n](scaling.png)\n" if rows else ""))
-    if rows:
+    if rows:   # into the sweep's directory, which only minibots sweep may start
+        (sweep / "scaling.md").write_text(
+            "# Scaling: the ring family against the robot count and the board\n\n"
+            "Written by `python experiments/scaling_table.py` from the compact results of "
+            "`minibots sweep --config experiments/scaling.yaml --profile paper`; means over "
+            "runs, path over successful episodes.\n\n" + text
+            + "\n![success, path, failures and cost against n](scaling.png)\n")
         figure(rows, sweep / "scaling.png")
     print(text, end="")
     if readme:

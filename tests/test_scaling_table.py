@@ -84,8 +84,7 @@ def test_a_sweep_without_finished_runs_says_so(scaling_table, tmp_path, capsys):
     (tmp_path / "cells" / "algorithm=double,scenario.robots=8").mkdir(parents=True)
     scaling_table.main(tmp_path)
     assert capsys.readouterr().out == "(no cell finished yet)\n"
-    assert not (tmp_path / "scaling.png").exists()
-    assert "(no cell finished yet)" in (tmp_path / "scaling.md").read_text()
+    assert not (tmp_path / "scaling.png").exists() and not (tmp_path / "scaling.md").exists()
 
 
 RISING = [0.1 * k for k in range(10)]
