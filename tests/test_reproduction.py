@@ -61,4 +61,7 @@ def test_committed_paper_run_is_retrained_bit_for_bit():
     recording = compact.record_test(result)
     with np.load(path.with_suffix(".npz")) as saved:
         for field in compact.RECORDING_FIELDS:
-            assert np.array_equal(getattr(recording, field), saved[field]), field
+            got_field = getattr(recording, field)
+            if field == "stats":   # later columns (the metric readings') postdate the file
+                got_field = got_field[:, :saved[field].shape[1]]
+            assert np.array_equal(got_field, saved[field]), field
