@@ -6,9 +6,10 @@ n goals evenly spaced around it on the first square ring of points outside the z
 which every two goals are more than a body diameter (5 cm) apart, counted
 counter-clockwise from the point below the zone's centre (n = 4 gives the paper's four
 goals, n = 1 the lone robot's); starts as scenario f's, uniform on the board's edge
-points and every two at least 10 cm apart. The family expands to an ordinary scenario
-mapping named ``ring<n>`` (``ring<n>_board<B>`` on another board), which is what a run
-directory's config.yaml records.
+points and every two at least 10 cm apart, drawn by ``start_draw: spaced`` (the same
+distribution as f's joint rejection, without its thousands of redraws). The family
+expands to an ordinary scenario mapping named ``ring<n>`` (``ring<n>_board<B>`` on another
+board), which is what a run directory's config.yaml records.
 """
 
 from __future__ import annotations
