@@ -69,7 +69,8 @@ def _zone_mask(scenario: Scenario, size: int) -> np.ndarray:
 
 
 def perimeter(size: int) -> list[tuple[int, int]]:
-    """The board's edge points (the start rule 'perimeter')."""
+    """The board's edge points (the start rule 'perimeter') in x-then-y order, the order
+    the joint rejection draw indexes: another order would change every f episode."""
     return [(x, y) for x in range(size) for y in range(size)
             if x in (0, size - 1) or y in (0, size - 1)]
 
@@ -231,14 +232,15 @@ def satisfiable(candidates, min_spacing2: int, ring=None) -> bool:
         return True
     rng = np.random.default_rng(0)
     pools = [np.array(c) for c in candidates]
+    edge, gap = (None, 0) if ring is None else (np.array(ring), start_gap(min_spacing2))
     # Batches of 256, 1024, ... placements: a satisfiable rule passes in the first.
     left, batch = MAX_START_DRAWS, 64
     while left > 0:
         batch = min(left, batch * 4)
-        if ring is None:
+        if edge is None:
             pts = np.stack([p[rng.integers(len(p), size=batch)] for p in pools], axis=1)
         else:
-            pts = _spaced_placements(rng, np.array(ring), n, start_gap(min_spacing2), batch)
+            pts = _spaced_placements(rng, edge, n, gap, batch)
         ok = np.ones(len(pts), bool)
         for i in range(n):
             for j in range(i + 1, n):
