@@ -298,13 +298,20 @@ def _tasks(out: Path, sweep: Sweep, report: SweepReport) -> tuple[list[Task], in
     return tasks, done
 
 
+def run_cost(config) -> int:
+    """A run's training cost, as the sweep's progress estimates it: episodes x robots
+    (a run's robot-steps grow about so; cells of one sweep differ in both)."""
+    return config.train.episodes * len(config.scenario.goals)
+
+
 def run_sweep(sweep: Sweep, out: Path, workers: int = 1, scheduler: str | None = None,
-              progress: Callable[[str, int, int], None] | None = None,
+              progress: Callable[[str, int, int, float], None] | None = None,
               keep_tables: bool = True) -> SweepReport:
     """Train every run of ``sweep`` not yet done into ``out``, assemble each cell when its
     last run is done, and write sweep.csv.
 
-    ``progress(cell_id, runs_done, runs_total)`` is called as tasks finish. Without
+    ``progress(cell_id, runs_done, runs_total, share)`` is called as tasks finish, share
+    the fraction of the sweep's cost (``run_cost``) done. Without
     ``keep_tables`` no Q tables are written (the compact results only). DIR is locked
     meanwhile: a second sweep into it is refused.
     """
@@ -322,7 +329,7 @@ def run_sweep(sweep: Sweep, out: Path, workers: int = 1, scheduler: str | None =
 
 
 def _run_locked(sweep: Sweep, out: Path, workers: int, scheduler: str | None,
-                progress: Callable[[str, int, int], None] | None,
+                progress: Callable[[str, int, int, float], None] | None,
                 keep_tables: bool) -> SweepReport:
     """run_sweep's work, in the sweep directory it has locked."""
     for where in (out, out / "cells", *(cell_dir(out, c) for c in sweep.cells),
@@ -331,10 +338,13 @@ def _run_locked(sweep: Sweep, out: Path, workers: int, scheduler: str | None,
     write_file(out / SWEEP_FILE, sweep_header(sweep) + sweep.text)
     report = SweepReport()
     total = sum(c.config.train.runs for c in sweep.cells)
+    cost = sum(run_cost(c.config) * c.config.train.runs for c in sweep.cells)
     try:
         todo, done_runs = _tasks(out, sweep, report)
+        cost_done = cost - sum(run_cost(c.config) * (c.config.train.runs if runs is None
+                                                     else len(runs)) for c, _, runs in todo)
         if progress:
-            progress("", done_runs, total)
+            progress("", done_runs, total, cost_done / cost)
         by_id = {cell.id: cell for cell, _, _ in todo}
         results = _dask(todo, scheduler) if scheduler else _local(todo, workers)
         for outcome in results if todo else ():
@@ -346,13 +356,14 @@ def _run_locked(sweep: Sweep, out: Path, workers: int, scheduler: str | None,
                 continue
             report.runs_trained += len(outcome.runs)
             done_runs += len(outcome.runs)
+            cost_done += run_cost(cell.config) * len(outcome.runs)
             finished = finished_runs(out, cell)
             if len(finished) == cell.config.train.runs:
                 assemble_cell(out, cell, finished)
                 report.done.append(cell.id)
                 write_table(out, sweep)
             if progress:
-                progress(cell.id, done_runs, total)
+                progress(cell.id, done_runs, total, cost_done / cost)
     finally:
         report.rows = write_table(out, sweep)
     return report

@@ -480,11 +480,11 @@ def test_the_progress_bar_keeps_the_count_and_the_eta_on_80_columns():
     console = Console(width=80, record=True, file=io.StringIO(), color_system=None)
     bar = rich_bar("training", console)
     task = bar.add_task("training", total=25_000_000,
-                        note="81,000 episodes/s  train success 45%")
-    bar.update(task, completed=12_345_678)
+                        note="81,000 episodes/s  train success 45%", eta="-")
+    bar.update(task, completed=12_345_678, eta="2 h 03 min")
     console.print(bar.make_tasks_table(bar.tasks))
     line = console.export_text().splitlines()[0]
-    assert "12345678/25000000" in line and " ETA -:--:--" in line and "81,000" in line
+    assert "12345678/25000000" in line and " ETA 2 h 03 min" in line and "81,000" in line
 
 
 @pytest.mark.fast

@@ -123,6 +123,22 @@ def test_local_sweep_resume_and_rows_equal_evaluate(tmp_path):
     assert (out / "sweep.csv").read_text() == before
 
 
+def test_the_progress_counts_runs_and_the_share_of_the_cost_done(tmp_path):
+    from minibots.sweep_runs import run_sweep
+
+    path = write_sweep(tmp_path / "s.yaml", grid={"train.episodes": [300, 900]})
+    calls = []
+    run_sweep(load_sweep(path, None, []), tmp_path / "out",
+              progress=lambda *args: calls.append(args))
+    assert calls[0] == ("", 0, 4, 0.0)
+    # a run costs episodes x robots: a 900-episode run is 3/8 of the sweep, a 300 one 1/8
+    steps = [(cell, done - was[1], share - was[3]) for was, (cell, done, _, share)
+             in zip(calls, calls[1:])]
+    assert sorted((cell, runs, round(share, 12)) for cell, runs, share in steps) == [
+        ("train.episodes=300", 1, 0.125)] * 2 + [("train.episodes=900", 1, 0.375)] * 2
+    assert calls[-1][1:] == (4, 4, 1.0)
+
+
 def test_a_cell_failing_while_it_runs_is_reported_and_the_others_finish(tmp_path,
                                                                        monkeypatch):
     """A task that fails (its worker lost, say) gets error.txt; the other cells finish."""

@@ -275,6 +275,22 @@ def test_progress_lines_come_every_tenth_or_every_30_seconds(capsys, monkeypatch
         "work: 130/1,000 items (13 %), 1.4 items/s, ETA 10 min 07 s"]     # the last one
 
 
+def test_the_eta_follows_the_share_of_the_work_when_items_differ_in_cost(capsys,
+                                                                        monkeypatch):
+    from minibots.cli import progress
+
+    clock = iter([0.0, 0.0, 40.0, 100.0])   # entering, then updates
+    monkeypatch.setattr(progress.time, "monotonic", lambda: next(clock))
+    with progress.Bar("sweep", False, "runs") as update:
+        update(2, 10, "", 0.1)    # two cheap runs were done before
+        update(3, 10, "", 0.5)    # 40 % of the work in 40 s: 50 s for the other half
+        update(10, 10, "", 1.0)
+    assert capsys.readouterr().err.splitlines() == [
+        "sweep: 2/10 runs (20 %)",
+        "sweep: 3/10 runs (30 %), 0.025 runs/s, ETA 50 s",
+        "sweep: 10/10 runs (100 %), 0.08 runs/s, in 1 min 40 s"]
+
+
 # ------------------------------------------------------------------ 9: smaller ones
 
 def test_csv_floats_are_rounded_to_the_measurements_precision():

@@ -149,7 +149,7 @@ def sweep(
         with Bar("sweep", quiet, "runs") as progress:
             report = run_sweep(spec, out, workers or os.cpu_count() or 1, scheduler,
                                progress=None if progress is None else
-                               lambda cell, done, total: progress(done, total, cell),
+                               lambda cell, done, total, share: progress(done, total, cell, share),
                                keep_tables=tables)
     except KeyboardInterrupt:
         typer.echo(f"interrupted; finished runs are kept in {out}: rerun the same command "
