@@ -15,8 +15,9 @@
 #                        at twice the budget (scaling_table.py --extend-sweep); the 1-6
 #                        robot double-Q cells of the 30 cm board took 46-205 s per run
 #                        (2026-12-24): about 8 CPU h in all
-#   5. physics transfer  Table 2 under the dynamics, ode 20 episodes per run, and the
-#                        policies of b, d, f trained on under the surrogate (about 16 CPU h
+#   5. physics transfer  Table 2 under the dynamics, ode 20 episodes per run (about 6 CPU
+#                        h), then the policies of b, d, f trained on under the surrogate
+#                        with their tests (about 16 CPU h in all
 #                        when stage 3 left its tables in this checkout or the main one:
 #                        f's 10,000,000 episodes take about 12 CPU min per run)
 # Cheaper stages first, so that each finished stage completes the results that read it.
@@ -78,6 +79,9 @@ if wants 5; then
         cp "$main_tables/$f" "experiments/results/paper/metric_readings/$f"
     done
   fi
+  # every grid policy's ode column first (issue-sized: Table 2 under ode, 20 x 20), then
+  # the policies trained on under the surrogate, with their tests
+  "$PY" experiments/physics_transfer.py c a b d e f --ode-episodes 20 --workers 2 --no-dynamics
   "$PY" experiments/physics_transfer.py c a b d e f --ode-episodes 20 --workers 2
 fi
 echo "== $(date -u +%Y-%m-%dT%H:%M:%SZ) done"
