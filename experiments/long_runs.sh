@@ -12,9 +12,8 @@
 #                        reading is complete (about 1 CPU h)
 #   3. metric readings   Table 2's 240 runs trained again, one at a time (about 2 CPU h)
 #   4. scaling           the ring family, 1-8 robots, then the cells not at their plateau
-#                        at twice the budget (scaling_table.py --extend-sweep); the 1-6
-#                        robot double-Q cells of the 30 cm board took 46-205 s per run
-#                        (2026-12-24): about 8 CPU h in all
+#                        at twice the budget (scaling_table.py --extend-sweep); the 280
+#                        runs took 7.1 CPU h (2026-12-24), the extension's 80 about 7
 #   5. physics transfer  Table 2 under the dynamics, ode 20 episodes per run (about 6 CPU
 #                        h), then the policies of b, d, f trained on under the surrogate
 #                        with their tests (about 16 CPU h in all
