@@ -25,11 +25,15 @@ if [ -f "$src/experiments/table2_best_reading.yaml" ]; then
   collect "$src" paper/best_reading
 fi
 collect "$src" scaling
-# the scaling cells trained longer, once their sweep file is written as long_runs.sh does
-if [ -f "$src/experiments/scaling_extended.yaml" ]; then
-  "$PY" experiments/scaling_table.py --extend-sweep
-  collect "$src" scaling_extended
-fi
+# the scaling cells trained longer, round by round, once each round's sweep file is
+# written here as long_runs.sh wrote it there
+for round in "2 scaling_extended" "4 scaling_extended_4x"; do
+  set -- $round
+  if [ -f "$src/experiments/$2.yaml" ]; then
+    "$PY" experiments/scaling_table.py --extend-sweep "$1"
+    collect "$src" "$2"
+  fi
+done
 copied=0
 while IFS= read -r f; do
   mkdir -p "$(dirname "$f")"

@@ -12,22 +12,25 @@
 #                        reading is complete (about 1 CPU h)
 #   3. metric readings   Table 2's 240 runs trained again, one at a time (about 2 CPU h)
 #   4. scaling           the ring family, 1-8 robots, then the cells not at their plateau
-#                        at twice the budget (scaling_table.py --extend-sweep); the 280
+#                        at twice the budget (scaling_table.py --extend-sweep 2); the 280
 #                        runs took 7.1 CPU h (2026-12-24), the extension's 80 about 7
-#   5. physics transfer  Table 2 under the dynamics, ode 20 episodes per run (about 6 CPU
-#                        h), then the policies of b, d, f trained on under the surrogate
-#                        with their tests (about 16 CPU h in all
+#   5. ode columns       Table 2 under the dynamics, ode 20 episodes per run (about 6 CPU h)
+#   6. scaling at 4 x    the extension's cells still rising at twice the budget, at four
+#                        times it (scaling_table.py --extend-sweep 4; single Q about 6 CPU
+#                        min per run, double Q 20-30 on the 40 cm board)
+#   7. physics transfer  the policies of b, d, f trained on under the surrogate, with their
+#                        tests (about 10 CPU h
 #                        when stage 3 left its tables in this checkout or the main one:
 #                        f's 10,000,000 episodes take about 12 CPU min per run)
 # Cheaper stages first, so that each finished stage completes the results that read it.
-# STAGES="2 3" runs only those.
+# STAGES="2 3" runs only those; the default runs every one.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-$(cd ../main && pwd)/.venv/bin/python}
 export PYTHONPATH=$PWD   # this checkout's code, whatever the venv has installed
 mb() { "$PY" -c 'from minibots.cli import app; app()' "$@"; }
 stage() { echo "== $(date -u +%Y-%m-%dT%H:%M:%SZ) stage $1: $2 ($(git rev-parse --short HEAD))"; }
-wants() { [[ " ${STAGES:-1 2 3 4 5} " == *" $1 "* ]]; }
+wants() { [[ " ${STAGES:-1 2 3 4 5 6 7} " == *" $1 "* ]]; }
 READINGS_COMMIT=f51e577
 wt=$(cd .. && pwd)/readings-$READINGS_COMMIT   # the readings' worktree
 
@@ -57,20 +60,17 @@ if wants 3; then
   stage 3 "metric readings of Table 2's runs (experiments/metric_readings.py)"
   "$PY" experiments/metric_readings.py --workers 2
 fi
-if wants 4; then
-  stage 4 "scaling (experiments/scaling.yaml)"
-  mb sweep --config experiments/scaling.yaml --out experiments/results/scaling \
-    --profile paper --workers 2
-  # the cells whose curve had not reached its plateau, at twice the budget
-  if "$PY" experiments/scaling_table.py --extend-sweep; then
-    mb sweep --config experiments/scaling_extended.yaml \
-      --out experiments/results/scaling_extended --profile paper --workers 2
+extend() {   # extend FACTOR NAME: the scaling cells still rising, at FACTOR x the budget
+  # (scaling_table.py's ROUNDS: experiments/NAME.yaml swept to experiments/results/NAME)
+  if "$PY" experiments/scaling_table.py --extend-sweep "$1"; then
+    mb sweep --config "experiments/$2.yaml" --out "experiments/results/$2" \
+      --profile paper --workers 2
   fi
-fi
-if wants 5; then
-  stage 5 "Table 2 under the dynamics (experiments/physics_transfer.py)"
-  # the Q tables stage 3 left (git-ignored), from the main checkout if collect_long.sh
-  # brought them there: physics_transfer.py then need not train those runs again
+}
+transfer() {   # the Q tables stage 3 left (git-ignored), from the main checkout if
+  # collect_long.sh brought them there: physics_transfer.py then need not train those
+  # runs again
+  local main_tables
   main_tables=$(cd .. && pwd)/main/experiments/results/paper/metric_readings
   if [ -d "$main_tables" ] && [ "$main_tables" != "$PWD/experiments/results/paper/metric_readings" ]; then
     (cd "$main_tables" && find . -name 'run-*.tables.npy') | while IFS= read -r f; do
@@ -78,9 +78,24 @@ if wants 5; then
         cp "$main_tables/$f" "experiments/results/paper/metric_readings/$f"
     done
   fi
-  # every grid policy's ode column first (issue-sized: Table 2 under ode, 20 x 20), then
-  # the policies trained on under the surrogate, with their tests
-  "$PY" experiments/physics_transfer.py c a b d e f --ode-episodes 20 --workers 2 --no-dynamics
-  "$PY" experiments/physics_transfer.py c a b d e f --ode-episodes 20 --workers 2
+  "$PY" experiments/physics_transfer.py c a b d e f --ode-episodes 20 --workers 2 "$@"
+}
+if wants 4; then
+  stage 4 "scaling (experiments/scaling.yaml), then its cells not at their plateau at 2 x"
+  mb sweep --config experiments/scaling.yaml --out experiments/results/scaling \
+    --profile paper --workers 2
+  extend 2 scaling_extended
+fi
+if wants 5; then
+  stage 5 "Table 2 under the dynamics, every grid policy's ode column (physics_transfer.py)"
+  transfer --no-dynamics
+fi
+if wants 6; then
+  stage 6 "the scaling cells still rising at 2 x, at 4 x"
+  extend 4 scaling_extended_4x
+fi
+if wants 7; then
+  stage 7 "the policies trained on under the surrogate, with their tests (physics_transfer.py)"
+  transfer
 fi
 echo "== $(date -u +%Y-%m-%dT%H:%M:%SZ) done"

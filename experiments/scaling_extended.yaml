@@ -1,7 +1,7 @@
 # The cells of experiments/scaling.yaml whose learning curve had not reached its
 # plateau at the paper's budget (its last fifth more than 1 point
 # under the final success), trained at 2 times the budget, written by
-#   python experiments/scaling_table.py --extend-sweep
+#   python experiments/scaling_table.py --extend-sweep 2
 #   minibots sweep --config experiments/scaling_extended.yaml \
 #       --out experiments/results/scaling_extended --profile paper
 base: ../configs/scenario_f.yaml

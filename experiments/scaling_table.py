@@ -1,7 +1,7 @@
 """The scaling study's table and figure from the sweep's compact results alone.
 
     python experiments/scaling_table.py [SWEEP_DIR] [--readme]
-    python experiments/scaling_table.py --extend-sweep
+    python experiments/scaling_table.py --extend-sweep FACTOR
 
 SWEEP_DIR (experiments/results/scaling, written by `minibots sweep --config
 experiments/scaling.yaml --profile paper`) holds cells/<id>/config.yaml and runs/run-*.json.
@@ -14,10 +14,11 @@ over that fifth lags the final by about R / 2; each curve point is 100 episodes 
 a single point's noise of 1-2 points would decide a test on points alone). Writes
 SWEEP_DIR/scaling.md and SWEEP_DIR/scaling.png once a cell has finished runs (before, it
 only prints); with --readme also the README's summary
-between its markers. --extend-sweep writes experiments/scaling_extended.yaml, the cells
-still rising at EXTEND times the budget, once every cell is complete; their results
-(SWEEP_DIR_extended) join the table as rows of their own budget and the figure as hollow
-markers.
+between its markers. --extend-sweep FACTOR writes the sweep file of one round of ROUNDS:
+the cells of the round before (the study itself before the first) still rising at their
+budget, at FACTOR times the paper's, once every cell of that round is complete; the
+rounds' results (SWEEP_DIR plus the round's suffix) join the table as rows of their own
+budget and the figure as hollow markers.
 """
 
 from __future__ import annotations
@@ -34,8 +35,9 @@ from readme_block import write_block
 
 HERE = Path(__file__).resolve().parent
 SWEEP = HERE / "results" / "scaling"
-EXTEND_SWEEP = HERE / "scaling_extended.yaml"
-EXTEND = 2   # the budget factor of a cell that had not reached its plateau
+# The extension's rounds: the budget factor of each (times the paper's) and the suffix of
+# its sweep file (experiments/scaling<suffix>.yaml) and of its results (SWEEP_DIR<suffix>).
+ROUNDS = {2: "_extended", 4: "_extended_4x"}
 CAUSES = ("collision", "step_limit", "zone", "off_board", "other_goal")
 PLATEAU_POINTS = 1.0   # the largest lag of the curve's last fifth behind the final success
 
@@ -81,52 +83,75 @@ def row_order(row: dict) -> tuple:
     return row["board_cm"], row["algorithm"], row["robots"], row["budget"]
 
 
-def extended(sweep: Path) -> Path:
-    """The results of the study's cells trained longer (scaling_extended.yaml)."""
-    return sweep.with_name(sweep.name + "_extended")
+def extensions(sweep: Path) -> list[Path]:
+    """The results of the study's cells trained longer, one directory per round."""
+    return [sweep.with_name(sweep.name + suffix) for suffix in ROUNDS.values()]
 
 
-def complete(sweep: Path) -> bool:
-    """Whether every cell of the sweep has all the runs its config asks for."""
+def extend_sweep_file(factor: int) -> Path:
+    """The sweep file of the round at FACTOR times the paper's budget."""
+    return HERE / f"scaling{ROUNDS[factor]}.yaml"
+
+
+def complete(sweep: Path, cells_wanted: int = 1) -> bool:
+    """Whether the sweep has at least CELLS_WANTED cells and every one all the runs its
+    config asks for."""
     cells = sorted((sweep / "cells").glob("*"))
-    return bool(cells) and all(
+    return len(cells) >= cells_wanted and all(
         len(list((c / "runs").glob("run-*.json")))
         >= yaml.safe_load((c / "config.yaml").read_text())["train"]["runs"] for c in cells)
 
 
-def scaled(profile: dict) -> dict:
-    """A profile with every train.episodes and train.epsilon.every times EXTEND: the same
+def scaled(profile: dict, factor: int) -> dict:
+    """A profile with every train.episodes and train.epsilon.every times FACTOR: the same
     exploration schedule, stretched."""
     def scale(keys: dict) -> dict:
-        return {k: v * EXTEND if k in ("train.episodes", "train.epsilon.every") else v
+        return {k: v * factor if k in ("train.episodes", "train.epsilon.every") else v
                 for k, v in keys.items()}
     return {"set": scale(profile["set"]),
             "when": [{"match": rule["match"], "set": scale(rule["set"])}
                      for rule in profile.get("when", [])]}
 
 
-def write_extend_sweep() -> None:
-    """experiments/scaling_extended.yaml: the cells that had not reached their plateau at
-    the paper's budget, at EXTEND times it; once every cell of the study is complete."""
-    if not complete(SWEEP):
-        raise SystemExit("some scaling cell still lacks runs: no extension yet")
-    rising = [r for r in rows_of(SWEEP) if not r["plateau"]]
+def write_extend_sweep(factor: int) -> None:
+    """The round at FACTOR times the paper's budget: the cells of the round before that had
+    not reached their plateau there, once every cell of that round is complete."""
+    if factor not in ROUNDS:
+        raise SystemExit(f"--extend-sweep {factor}: expected a budget factor in "
+                         f"{', '.join(map(str, ROUNDS))}")
+    factors = list(ROUNDS)
+    before = factors[factors.index(factor) - 1] if factors.index(factor) else 1
+    results = SWEEP if before == 1 else SWEEP.with_name(SWEEP.name + ROUNDS[before])
+    if before != 1 and not extend_sweep_file(before).is_file():
+        raise SystemExit(f"no {before} x round yet ({extend_sweep_file(before).name}): no "
+                         f"{factor} x round")
+    wanted = 1 if before == 1 else len(
+        yaml.safe_load(extend_sweep_file(before).read_text())["cells"])
+    if not complete(results, wanted):
+        raise SystemExit(f"some cell of {results.name} still lacks runs: no {factor} x "
+                         f"round yet")
+    rising = [r for r in rows_of(results) if not r["plateau"]]
     if not rising:
-        raise SystemExit("every scaling cell reached its plateau: nothing to extend")
+        raise SystemExit(f"every cell of {results.name} reached its plateau: nothing to "
+                         f"extend to {factor} x")
     study = yaml.safe_load((HERE / "scaling.yaml").read_text())
     sweep = {"base": study["base"], "set": study["set"],
              "cells": [{"algorithm": r["algorithm"], "scenario.board_cm": r["board_cm"],
                         "scenario.robots": r["robots"]} for r in rising],
-             "profiles": {"paper": scaled(study["profiles"]["paper"])}}
-    EXTEND_SWEEP.write_text(
-        f"# The cells of experiments/scaling.yaml whose learning curve had not reached its\n"
-        f"# plateau at the paper's budget (its last fifth more than {PLATEAU_POINTS:g} point\n"
-        f"# under the final success), trained at {EXTEND} times the budget, written by\n"
-        f"#   python experiments/scaling_table.py --extend-sweep\n"
-        f"#   minibots sweep --config experiments/scaling_extended.yaml \\\n"
-        f"#       --out experiments/results/scaling_extended --profile paper\n"
+             "profiles": {"paper": scaled(study["profiles"]["paper"], factor)}}
+    path = extend_sweep_file(factor)
+    origin = ("experiments/scaling.yaml" if before == 1
+              else f"experiments/{extend_sweep_file(before).name}")
+    at = "the paper's budget" if before == 1 else f"{before} times the paper's budget"
+    path.write_text(
+        f"# The cells of {origin} whose learning curve had not reached its\n"
+        f"# plateau at {at} (its last fifth more than {PLATEAU_POINTS:g} point\n"
+        f"# under the final success), trained at {factor} times the budget, written by\n"
+        f"#   python experiments/scaling_table.py --extend-sweep {factor}\n"
+        f"#   minibots sweep --config experiments/{path.name} \\\n"
+        f"#       --out experiments/results/{path.stem} --profile paper\n"
         + yaml.safe_dump(sweep, sort_keys=False, default_flow_style=None, width=88))
-    print(f"wrote {EXTEND_SWEEP}: {len(rising)} cells at {EXTEND} x the budget")
+    print(f"wrote {path}: {len(rising)} cells at {factor} x the budget")
 
 
 def other(row: dict) -> float:
@@ -187,11 +212,11 @@ def figure(rows: list[dict], out: Path) -> None:
             drawn = ax.plot([r["robots"] for r in base], [value(r, key) for r in base],
                             marker + ("-" if algorithm == "double" else "--"),
                             label=f"{board} cm, {algorithm} Q")[0]
-            longer = [r for r in pts if r["budget"] != least[line]]
-            if longer:
+            for factor in sorted({r["budget"] // least[line] for r in pts} - {1}):
+                longer = [r for r in pts if r["budget"] == factor * least[line]]
                 ax.plot([r["robots"] for r in longer], [value(r, key) for r in longer], marker,
-                        mfc="none", color=drawn.get_color(),
-                        label=f"{board} cm, {algorithm} Q, {EXTEND} x the budget")
+                        mfc="none", ms=4 + 2 * factor, color=drawn.get_color(),
+                        label=f"{board} cm, {algorithm} Q, {factor} x the budget")
         ax.set_xticks(sorted({r["robots"] for r in rows}))
         ax.set_xlabel("robots")
         ax.set_ylabel(label)
@@ -205,8 +230,9 @@ def figure(rows: list[dict], out: Path) -> None:
 
 def main(sweep: Path, readme: bool = False) -> None:
     rows = rows_of(sweep)
-    if rows and extended(sweep).is_dir():
-        rows = sorted(rows + rows_of(extended(sweep)), key=row_order)
+    if rows:
+        rows = sorted(rows + [r for d in extensions(sweep) if d.is_dir() for r in rows_of(d)],
+                      key=row_order)
     text = table(rows) if rows else "(no cell finished yet)\n"
     if rows:   # into the sweep's directory, which only minibots sweep may start
         (sweep / "scaling.md").write_text(
@@ -223,6 +249,10 @@ def main(sweep: Path, readme: bool = False) -> None:
 
 if __name__ == "__main__":
     if "--extend-sweep" in sys.argv[1:]:
-        sys.exit(write_extend_sweep())
+        factor = sys.argv[sys.argv.index("--extend-sweep") + 1:][:1]
+        if not factor or not factor[0].isdigit():
+            sys.exit(f"--extend-sweep FACTOR: expected a budget factor in "
+                     f"{', '.join(map(str, ROUNDS))}")
+        sys.exit(write_extend_sweep(int(factor[0])))
     args = [a for a in sys.argv[1:] if not a.startswith("--")]
     main(Path(args[0]) if args else SWEEP, "--readme" in sys.argv[1:])

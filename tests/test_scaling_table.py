@@ -91,21 +91,27 @@ RISING = [0.1 * k for k in range(10)]
 FLAT = [0.9] * 10
 
 
+def in_tmp(scaling_table, tmp_path: Path, monkeypatch) -> Path:
+    """The study's results and the rounds' sweep files under tmp_path; its sweep dir."""
+    monkeypatch.setattr(scaling_table, "SWEEP", tmp_path / "scaling")
+    monkeypatch.setattr(scaling_table, "extend_sweep_file",
+                        lambda factor: tmp_path / f"scaling{scaling_table.ROUNDS[factor]}.yaml")
+    return tmp_path / "scaling"
+
+
 def test_the_extension_sweep_holds_the_rising_cells_at_twice_the_budget(
         scaling_table, tmp_path, monkeypatch):
     from minibots.sweep import load_sweep
 
-    sweep, path = tmp_path / "scaling", tmp_path / "scaling_extended.yaml"
-    monkeypatch.setattr(scaling_table, "SWEEP", sweep)
-    monkeypatch.setattr(scaling_table, "EXTEND_SWEEP", path)
+    sweep, path = in_tmp(scaling_table, tmp_path, monkeypatch), tmp_path / "scaling_extended.yaml"
     make_cell(sweep, 3, [run_doc(0.9, FLAT, 1.0)], runs=1)
     make_cell(sweep, 5, [run_doc(0.9, RISING, 1.0)], runs=2, algorithm="single")
     with pytest.raises(SystemExit, match="still lacks runs"):
-        scaling_table.write_extend_sweep()              # the 5-robot cell has 1 of 2 runs
+        scaling_table.write_extend_sweep(2)             # the 5-robot cell has 1 of 2 runs
     assert not path.exists()
     (sweep / "cells" / "algorithm=single,scenario.robots=5" / "runs" / "run-001.json"
      ).write_text(json.dumps(run_doc(0.9, RISING, 1.0)))
-    scaling_table.write_extend_sweep()
+    scaling_table.write_extend_sweep(2)
     doc = yaml.safe_load(path.read_text())
     assert doc["cells"] == [{"algorithm": "single", "scenario.board_cm": 30,
                              "scenario.robots": 5}]
@@ -118,14 +124,44 @@ def test_the_extension_sweep_holds_the_rising_cells_at_twice_the_budget(
     assert cell.config.train.runs == 10
 
 
+def test_the_second_round_holds_the_cells_still_rising_at_twice_the_budget(
+        scaling_table, tmp_path, monkeypatch):
+    from minibots.sweep import load_sweep
+
+    sweep = in_tmp(scaling_table, tmp_path, monkeypatch)
+    first, path = tmp_path / "scaling_extended", tmp_path / "scaling_extended_4x.yaml"
+    for robots in (5, 6):
+        make_cell(sweep, robots, [run_doc(0.9, RISING, 1.0)], runs=1, algorithm="single")
+    with pytest.raises(SystemExit, match="no 2 x round yet"):
+        scaling_table.write_extend_sweep(4)
+    scaling_table.write_extend_sweep(2)
+    make_cell(first, 5, [run_doc(0.9, FLAT, 2.0)], runs=1, algorithm="single")
+    with pytest.raises(SystemExit, match="scaling_extended still lacks runs"):
+        scaling_table.write_extend_sweep(4)             # no run of the 6-robot cell at 2 x
+    assert not path.exists()
+    make_cell(first, 6, [run_doc(0.9, RISING, 2.0)], runs=1, algorithm="single")
+    scaling_table.write_extend_sweep(4)
+    text = path.read_text()
+    assert "# The cells of experiments/scaling_extended.yaml" in text
+    assert "plateau at 2 times the paper's budget" in text
+    doc = yaml.safe_load(text)
+    assert doc["cells"] == [{"algorithm": "single", "scenario.board_cm": 30,
+                             "scenario.robots": 6}]
+    doc["base"] = str(EXPERIMENTS / doc["base"])
+    path.write_text(yaml.safe_dump(doc))
+    (cell,) = load_sweep(path, profile="paper").cells
+    assert (cell.config.train.episodes, cell.config.train.epsilon.every) == (20_000_000, 2000)
+    assert doc["profiles"]["paper"]["set"]["train.episodes"] == 100_000_000   # double Q
+
+
 def test_every_cell_at_its_plateau_extends_nothing(scaling_table, tmp_path, monkeypatch):
-    sweep, path = tmp_path / "scaling", tmp_path / "scaling_extended.yaml"
-    monkeypatch.setattr(scaling_table, "SWEEP", sweep)
-    monkeypatch.setattr(scaling_table, "EXTEND_SWEEP", path)
+    sweep, path = in_tmp(scaling_table, tmp_path, monkeypatch), tmp_path / "scaling_extended.yaml"
     make_cell(sweep, 3, [run_doc(0.9, FLAT, 1.0)], runs=1)
     with pytest.raises(SystemExit, match="nothing to extend"):
-        scaling_table.write_extend_sweep()
+        scaling_table.write_extend_sweep(2)
     assert not path.exists()
+    with pytest.raises(SystemExit, match="expected a budget factor in 2, 4"):
+        scaling_table.write_extend_sweep(3)
 
 
 def test_the_longer_budget_s_rows_join_the_table(scaling_table, tmp_path):
@@ -133,8 +169,10 @@ def test_the_longer_budget_s_rows_join_the_table(scaling_table, tmp_path):
     make_cell(sweep, 5, [run_doc(0.8, RISING, 1.0)])
     longer = run_doc(0.95, FLAT, 2.0) | {"episodes": 2000}
     make_cell(tmp_path / "scaling_extended", 5, [longer])
+    make_cell(tmp_path / "scaling_extended_4x", 5, [run_doc(0.97, FLAT, 4.0) | {"episodes": 4000}])
     scaling_table.main(sweep)
     text = (sweep / "scaling.md").read_text()
     assert "| 30 | double | 5 | 0.001 M | 1 | 80.0 ± 0.0 |" in text
     assert "| 30 | double | 5 | 0.002 M | 1 | 95.0 ± 0.0 |" in text
+    assert "| 30 | double | 5 | 0.004 M | 1 | 97.0 ± 0.0 |" in text
     assert (sweep / "scaling.png").stat().st_size > 0
