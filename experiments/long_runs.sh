@@ -13,7 +13,7 @@
 #   3. metric readings   Table 2's 240 runs trained again, one at a time (about 2 CPU h)
 #   4. scaling           the ring family, 1-8 robots, then the cells not at their plateau
 #                        at twice the budget (scaling_table.py --extend-sweep 2); the 280
-#                        runs took 7.1 CPU h (2026-12-24), the extension's 80 about 7
+#                        runs took 7.1 CPU h (2026-12-24), the 2 x round's 80 7.4
 #   5. ode columns       Table 2 under the dynamics, ode 20 episodes per run (about 6 CPU h)
 #   6. scaling at 4 x    the extension's cells still rising at twice the budget, at four
 #                        times it (scaling_table.py --extend-sweep 4; single Q about 6 CPU
