@@ -119,14 +119,13 @@ def write_extend_sweep(factor: int) -> None:
     if factor not in ROUNDS:
         raise SystemExit(f"--extend-sweep {factor}: expected a budget factor in "
                          f"{', '.join(map(str, ROUNDS))}")
-    factors = list(ROUNDS)
-    before = factors[factors.index(factor) - 1] if factors.index(factor) else 1
-    results = SWEEP if before == 1 else SWEEP.with_name(SWEEP.name + ROUNDS[before])
-    if before != 1 and not extend_sweep_file(before).is_file():
-        raise SystemExit(f"no {before} x round yet ({extend_sweep_file(before).name}): no "
-                         f"{factor} x round")
-    wanted = 1 if before == 1 else len(
-        yaml.safe_load(extend_sweep_file(before).read_text())["cells"])
+    factors = [1, *ROUNDS]   # 1: the study itself, the round before the first
+    before = factors[factors.index(factor) - 1]
+    results = SWEEP.with_name(SWEEP.name + ROUNDS.get(before, ""))
+    origin = HERE / "scaling.yaml" if before == 1 else extend_sweep_file(before)
+    if not origin.is_file():
+        raise SystemExit(f"no {before} x round yet ({origin.name}): no {factor} x round")
+    wanted = 1 if before == 1 else len(yaml.safe_load(origin.read_text())["cells"])
     if not complete(results, wanted):
         raise SystemExit(f"some cell of {results.name} still lacks runs: no {factor} x "
                          f"round yet")
@@ -140,11 +139,9 @@ def write_extend_sweep(factor: int) -> None:
                         "scenario.robots": r["robots"]} for r in rising],
              "profiles": {"paper": scaled(study["profiles"]["paper"], factor)}}
     path = extend_sweep_file(factor)
-    origin = ("experiments/scaling.yaml" if before == 1
-              else f"experiments/{extend_sweep_file(before).name}")
     at = "the paper's budget" if before == 1 else f"{before} times the paper's budget"
     path.write_text(
-        f"# The cells of {origin} whose learning curve had not reached its\n"
+        f"# The cells of experiments/{origin.name} whose learning curve had not reached its\n"
         f"# plateau at {at} (its last fifth more than {PLATEAU_POINTS:g} point\n"
         f"# under the final success), trained at {factor} times the budget, written by\n"
         f"#   python experiments/scaling_table.py --extend-sweep {factor}\n"
