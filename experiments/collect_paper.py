@@ -23,12 +23,13 @@ from __future__ import annotations
 
 import json
 import shutil
-import sys
 from pathlib import Path
 
 from minibots import compact, sweep_runs
 from minibots.config import dump_yaml, load_config
 from minibots.sweep import load_sweep
+from scaling_table import ROUNDS
+import script_args
 
 REPO = Path(__file__).resolve().parent.parent
 RESULTS = Path("experiments") / "results"
@@ -36,7 +37,8 @@ RESULTS = Path("experiments") / "results"
 SWEEPS = {"paper/table2": "table2", "paper/fig5_single": "fig5_single",
           "paper/table2_unparked": "table2_unparked", "paper/fig7_kc": "fig7_kc",
           "paper/readings": "readings_paper", "paper/best_reading": "table2_best_reading",
-          "scaling": "scaling", "scaling_extended": "scaling_extended"}
+          "scaling": "scaling",
+          **{f"scaling{suffix}": f"scaling{suffix}" for suffix in ROUNDS.values()}}
 
 
 def copy_runs(source: Path, target: Path) -> int:
@@ -105,9 +107,16 @@ def collect(source_root: Path, name: str) -> None:
           f"{assembled} cells assembled")
 
 
-def main(argv: list[str]) -> None:
-    source_root = Path(argv[0]).resolve()
-    names = argv[1:] or [n for n in SWEEPS if (source_root / RESULTS / n / "cells").is_dir()]
+def main() -> None:
+    parser = script_args.parser(__doc__)
+    parser.add_argument("source", type=Path, help="the checkout the computation runs in")
+    parser.add_argument("results_dirs", nargs="*", metavar="RESULTS_DIR",
+                        help=f"sweeps to collect (default: every one SOURCE has of "
+                             f"{', '.join(SWEEPS)})")
+    args = parser.parse_args()
+    source_root = args.source.resolve()
+    names = args.results_dirs or [n for n in SWEEPS
+                                  if (source_root / RESULTS / n / "cells").is_dir()]
     unknown = [n for n in names if n not in SWEEPS]
     if unknown:
         raise SystemExit(f"{', '.join(unknown)}: expected one of {', '.join(SWEEPS)}")
@@ -116,4 +125,4 @@ def main(argv: list[str]) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    main()

@@ -18,13 +18,14 @@ physics_transfer.py in the same checkout tests the run instead of training it ag
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from multiprocessing import get_context
 from pathlib import Path
+
+import script_args
 
 ROOT = Path(__file__).resolve().parent
 TABLE2 = ROOT / "results" / "paper" / "table2" / "cells"
@@ -97,10 +98,14 @@ def retrain(cell: str, run: int, out: Path = OUT) -> dict:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("filters", nargs="*")
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--out", type=Path, default=OUT)
+    parser = script_args.parser(__doc__)
+    parser.add_argument("filters", nargs="*",
+                        help="only the cells whose name holds every one (e.g. double scenario=f)")
+    parser.add_argument("--workers", type=int, default=2,
+                        help="processes, one numba thread each (default 2)")
+    parser.add_argument("--out", type=Path, default=OUT,
+                        help="directory of the retrained runs "
+                             "(default results/paper/metric_readings)")
     args = parser.parse_args(argv)
     cells = sorted(p.name for p in TABLE2.iterdir() if all(f in p.name for f in args.filters))
     todo = [(c, r) for c in cells for r in range(20)

@@ -11,10 +11,11 @@ success is 0 has no such budget ("-").
 """
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
+
+import script_args
 
 SWEEPS = ("table2", "fig5_single", "table2_unparked", "fig7_kc")
 
@@ -73,4 +74,7 @@ def report(root: Path) -> str:
 
 
 if __name__ == "__main__":
-    print(report(Path(sys.argv[1] if len(sys.argv) > 1 else "experiments/results/paper")), end="")
+    parser = script_args.parser(__doc__)
+    parser.add_argument("results", nargs="?", type=Path, default=Path("experiments/results/paper"),
+                        help="the paper computation's results (default experiments/results/paper)")
+    print(report(parser.parse_args().results), end="")

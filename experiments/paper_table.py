@@ -9,13 +9,13 @@ runs, beside the paper's published Double / Single Q numbers.
 """
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 
 from minibots.report import plus_minus
 from readme_block import README, write_block
+import script_args
 
 PAPER = {  # scenario: (double success %, double path cm, single success %, single path cm)
     "a": (100, 10.09, 100, 10.09), "b": (100, 15.59, 99.97, 15.94),
@@ -59,15 +59,20 @@ def table(root: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main(args: list[str]) -> None:
-    readme = "--readme" in args
-    args = [a for a in args if a != "--readme"]
-    text = table(Path(args[0] if args else README.parent / "experiments/results/paper"))
-    if not readme:
+def main() -> None:
+    parser = script_args.parser(__doc__)
+    parser.add_argument("results", nargs="?", type=Path,
+                        default=README.parent / "experiments/results/paper",
+                        help="the paper computation's results (default experiments/results/paper)")
+    parser.add_argument("--readme", action="store_true",
+                        help="rewrite README.md's table instead of printing it")
+    args = parser.parse_args()
+    text = table(args.results)
+    if not args.readme:
         print(text, end="")
         return
     write_block("paper-table2", text)
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    main()

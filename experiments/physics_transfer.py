@@ -1,6 +1,6 @@
 """Table 2 under the robot's dynamics, run by run (physics.md 9, cell moves).
 
-    python experiments/physics_transfer.py [SCENARIO ...] [--workers 2] [--ode-episodes 5]
+    python experiments/physics_transfer.py [SCENARIO ...] [--workers 2] [--ode-episodes 20]
     python experiments/physics_transfer.py --pilot SCENARIO RUN EPISODES POINTS
 
 The paper-budget double-Q policies of experiments/results/paper/table2 keep no Q tables, so
@@ -36,7 +36,6 @@ on it).
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import tempfile
@@ -47,6 +46,8 @@ from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
+
+import script_args
 
 ROOT = Path(__file__).resolve().parent
 PAPER = ROOT / "results" / "paper" / "table2" / "cells"
@@ -313,13 +314,18 @@ def pilot(scenario: str, run: int, episodes: int, points: int) -> dict:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("scenarios", nargs="*", default=list(SCENARIOS))
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--ode-episodes", type=int, default=5)
+    parser = script_args.parser(__doc__)
+    parser.add_argument("scenarios", nargs="*", default=list(SCENARIOS),
+                        help="scenarios of Table 2 to compute (default: all, c a b e d f)")
+    parser.add_argument("--workers", type=int, default=2,
+                        help="processes, one numba thread each (default 2)")
+    parser.add_argument("--ode-episodes", type=int, default=20,
+                        help="ode test episodes per run, 0 for none (default 20, as the "
+                             "committed columns)")
     parser.add_argument("--no-dynamics", dest="dynamics", action="store_false",
                         help="skip the training on the surrogate (DYNAMICS_EPISODES)")
-    parser.add_argument("--out", type=Path, default=OUT)
+    parser.add_argument("--out", type=Path, default=OUT,
+                        help="directory of the run files (default results/physics_transfer/runs)")
     parser.add_argument("--pilot", nargs=4, type=str, metavar=("SCENARIO", "RUN", "EPISODES",
                                                                "POINTS"),
                         help="instead: one run's learning curve on the surrogate, written to "

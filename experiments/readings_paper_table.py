@@ -21,7 +21,6 @@ README compare it with the defaults over all 12 cells.
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +29,7 @@ import yaml
 from paper_table import PAPER
 from readme_block import write_block
 from shortest_paths import table as shortest_table
+import script_args
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results" / "paper"
@@ -271,17 +271,24 @@ def document(best: str) -> str:
             f"and minibots' (defaults) mean path in moves.\n\n{shortest_table(paths(), paper)}")
 
 
-def main(args: list[str]) -> None:
-    if "--best-sweep" in args:
+def main() -> None:
+    parser = script_args.parser(__doc__)
+    parser.add_argument("--readme", action="store_true",
+                        help="also rewrite the README's readings blocks")
+    parser.add_argument("--best-sweep", action="store_true",
+                        help="instead: write the sweep file of Table 2's a-e in the best f "
+                             "reading (experiments/table2_best_reading.yaml)")
+    args = parser.parse_args()
+    if args.best_sweep:
         write_best_sweep()
         return
     best = best_table()
     OUT.write_text(document(best))
-    if "--readme" in args:
+    if args.readme:
         write_block("readings-paper", readings_table(only_done=True))
         write_block("best-reading", best)
     print(f"wrote {OUT}")
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    main()

@@ -3,11 +3,11 @@
     python experiments/readings_table.py runs/experiments/readings/sweep.csv > readings.md
 """
 
-import sys
 
 import pandas as pd
 
 from minibots.report import plus_minus
+import script_args
 
 SHOWN = [("success_rate", "success (%)"), ("no_failure_rate", "no failure (%)"),
          ("path_length", "path (cm)"), ("path_steps", "path (moves)")]
@@ -37,4 +37,6 @@ def main(path: str) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1])
+    parser = script_args.parser(__doc__)
+    parser.add_argument("sweep_csv", help="the readings sweep's sweep.csv")
+    main(parser.parse_args().sweep_csv)

@@ -24,7 +24,6 @@ budget and the figure as hollow markers.
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +31,7 @@ import yaml
 
 from paper_budget import settled_at
 from readme_block import write_block
+import script_args
 
 HERE = Path(__file__).resolve().parent
 SWEEP = HERE / "results" / "scaling"
@@ -245,11 +245,16 @@ def main(sweep: Path, readme: bool = False) -> None:
 
 
 if __name__ == "__main__":
-    if "--extend-sweep" in sys.argv[1:]:
-        factor = sys.argv[sys.argv.index("--extend-sweep") + 1:][:1]
-        if not factor or not factor[0].isdigit():
-            sys.exit(f"--extend-sweep FACTOR: expected a budget factor in "
-                     f"{', '.join(map(str, ROUNDS))}")
-        sys.exit(write_extend_sweep(int(factor[0])))
-    args = [a for a in sys.argv[1:] if not a.startswith("--")]
-    main(Path(args[0]) if args else SWEEP, "--readme" in sys.argv[1:])
+    parser = script_args.parser(__doc__)
+    parser.add_argument("sweep_dir", nargs="?", type=Path, default=SWEEP,
+                        help="the study's results (default results/scaling)")
+    parser.add_argument("--readme", action="store_true",
+                        help="also rewrite the README's scaling summary")
+    parser.add_argument("--extend-sweep", type=int, metavar="FACTOR", choices=list(ROUNDS),
+                        help="instead: write the sweep file of the round at FACTOR x the "
+                             f"paper's budget ({', '.join(map(str, ROUNDS))})")
+    args = parser.parse_args()
+    if args.extend_sweep is not None:
+        write_extend_sweep(args.extend_sweep)
+    else:
+        main(args.sweep_dir, args.readme)

@@ -14,7 +14,6 @@ exceeds it by is what its robots' detours around each other (and any wasted move
 from __future__ import annotations
 
 import itertools
-import sys
 from collections import deque
 
 import numpy as np
@@ -23,6 +22,7 @@ from minibots.config import from_dict
 from minibots.kernels.grid import OTHER_GOAL, ZONE
 from minibots.rules import ACTION_DX, ACTION_DY
 from minibots.world import build_world_for
+import script_args
 
 SCENARIOS = "abcdef"
 F_DRAWS = 100_000
@@ -105,4 +105,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    script_args.parser(__doc__).parse_args()
+    main()

@@ -11,7 +11,6 @@ successful episodes), the failure causes, and where the success goes.
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +22,7 @@ from minibots.rules import REPORTED_CAUSES as CAUSES
 from minibots.table2 import aggregate, motion_aggregate
 from paper_budget import settled_at
 from readme_block import write_block
+import script_args
 
 HERE = Path(__file__).resolve().parent
 RUNS = HERE / "results" / "physics_transfer" / "runs"
@@ -233,5 +233,10 @@ def main(runs_dir: Path, readme: bool = False) -> None:
 
 
 if __name__ == "__main__":
-    args = [a for a in sys.argv[1:] if not a.startswith("--")]
-    main(Path(args[0]) if args else RUNS, "--readme" in sys.argv[1:])
+    parser = script_args.parser(__doc__)
+    parser.add_argument("runs_dir", nargs="?", type=Path, default=RUNS,
+                        help="the run files (default results/physics_transfer/runs)")
+    parser.add_argument("--readme", action="store_true",
+                        help="also rewrite the README's transfer table")
+    args = parser.parse_args()
+    main(args.runs_dir, args.readme)

@@ -176,3 +176,13 @@ def test_the_longer_budget_s_rows_join_the_table(scaling_table, tmp_path):
     assert "| 30 | double | 5 | 0.002 M | 1 | 95.0 ± 0.0 |" in text
     assert "| 30 | double | 5 | 0.004 M | 1 | 97.0 ± 0.0 |" in text
     assert (sweep / "scaling.png").stat().st_size > 0
+
+
+def test_every_round_can_be_collected(scaling_table, monkeypatch):
+    """collect_paper.py (collect_long.sh) knows each round's results and sweep file."""
+    sys.modules.pop("collect_paper", None)
+    import collect_paper
+
+    for suffix in scaling_table.ROUNDS.values():
+        assert collect_paper.SWEEPS[f"scaling{suffix}"] == f"scaling{suffix}"
+        assert (EXPERIMENTS / f"scaling{suffix}.yaml").is_file()
