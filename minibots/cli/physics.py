@@ -55,8 +55,10 @@ def simulate(
     threads: int = typer.Option(0, help="Numba threads (0 = all cores)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
-    """Integrate the robot's dynamics for motion patterns or heading commands and write a
-    simulation directory (trajectory, summary, motion-vs-speed table, figure)."""
+    """Integrate the robot's dynamics and write a simulation directory.
+
+    For motion patterns or heading commands; the directory holds the trajectory, a summary,
+    the motion-vs-speed table and a figure."""
     from ..config import load_config
     from ..physics.output import motion_table, write_sim
     from ..physics.simulate import build_spec, robot_for
@@ -123,10 +125,12 @@ def calibrate(
     threads: int = typer.Option(0, help="Numba threads (0 = all cores)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
-    """Measure the ode model for motion.model: surrogate, as the config's motion.action
-    uses it: cell (the default) the duration, path and side passes of cell moves in every
-    (start heading, length) situation; hold the per-decision motion (forward travel,
-    lateral drift, rotation; mean and std) of every heading-logic situation."""
+    """Measure the ode model for motion.model: surrogate (a calibration file).
+
+    As the config's motion.action uses it: cell (the default) the duration, path and side
+    passes of cell moves in every (start heading, length) situation; hold the per-decision
+    motion (forward travel, lateral drift, rotation; mean and std) of every heading-logic
+    situation."""
     from ..atomic import check_output, write_file
     from ..config import load_config
     from ..motion import calibrate as cal

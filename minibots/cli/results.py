@@ -132,8 +132,10 @@ def sweep(
                                      "evaluate need."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
-    """Train and test every run of every cell of a parameter grid; write DIR/sweep.csv (one
-    row per cell). A rerun of the same command trains only the runs not finished yet."""
+    """Train and test every run of every cell of a parameter grid (DIR/sweep.csv).
+
+    DIR/sweep.csv has one row per cell. A rerun of the same command trains only the runs
+    not finished yet."""
     import os
 
     from ..sweep import describe, load_sweep

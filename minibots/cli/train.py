@@ -147,9 +147,11 @@ def bench(
                                    "second, under the spec's solver and motion.cell_solver "
                                    "fast side by side (make bench: 256; 0 skips it)."),
 ) -> None:
-    """Measure training throughput: episodes/s and robot-steps/s, all cores and one thread;
-    optionally surrogate training, the physics integration's robot-substeps/s and ode cell
-    moves' simulated robot-seconds per second."""
+    """Measure training throughput, and optionally the physics' and the surrogate's.
+
+    Grid training's episodes/s and robot-steps/s on all cores and on one thread; optionally
+    surrogate training, the physics integration's robot-substeps/s and ode cell moves'
+    simulated robot-seconds per second."""
     from ..bench import run_bench
 
     for option, value in (("--single-episodes", single_episodes),
