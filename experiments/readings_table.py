@@ -3,7 +3,6 @@
     python experiments/readings_table.py runs/experiments/readings/sweep.csv > readings.md
 """
 
-
 import pandas as pd
 
 from minibots.report import plus_minus

@@ -178,7 +178,7 @@ def test_the_longer_budget_s_rows_join_the_table(scaling_table, tmp_path):
     assert (sweep / "scaling.png").stat().st_size > 0
 
 
-def test_every_round_can_be_collected(scaling_table, monkeypatch):
+def test_every_round_can_be_collected(scaling_table):
     """collect_paper.py (collect_long.sh) knows each round's results and sweep file."""
     sys.modules.pop("collect_paper", None)
     import collect_paper
